@@ -1,0 +1,20 @@
+#pragma once
+// Timestamps are int64 nanoseconds inside MonoTag and seconds (double) only in exports.
+
+#include <cmath>
+#include <cstdint>
+
+namespace monotag {
+
+using TimestampNs = int64_t;
+
+constexpr TimestampNs kNanosecondsPerSecond = 1'000'000'000;
+
+inline double NsToSeconds(TimestampNs t_ns) { return static_cast<double>(t_ns) * 1e-9; }
+
+// Rounds to the nearest nanosecond so that "0.1" parsed from text maps to 100000000.
+inline TimestampNs SecondsToNs(double t_s) {
+  return static_cast<TimestampNs>(std::llround(t_s * 1e9));
+}
+
+}  // namespace monotag

@@ -1,0 +1,77 @@
+#include "monotag/core/file_io.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "monotag/core/errors.h"
+
+namespace monotag {
+namespace fs = std::filesystem;
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot read file '" + path + "'");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& content) {
+  const std::string temp = path + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError("cannot write file '" + temp + "'");
+    out << content;
+    out.flush();
+    if (!out) throw IoError("failed writing file '" + temp + "'");
+  }
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) {
+    fs::remove(temp, ec);
+    throw IoError("cannot move '" + temp + "' to '" + path + "'");
+  }
+}
+
+void PrepareOutputDirectory(const std::string& path, bool force) {
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
+    if (!fs::is_directory(path, ec)) throw IoError("output '" + path + "' exists and is a file");
+    if (!fs::is_empty(path, ec)) {
+      if (!force)
+        throw IoError("output folder '" + path + "' exists and is not empty (use --force)");
+      fs::remove_all(path, ec);
+      if (ec) throw IoError("cannot remove '" + path + "': " + ec.message());
+    }
+  }
+  fs::create_directories(path, ec);
+  if (ec) throw IoError("cannot create folder '" + path + "': " + ec.message());
+}
+
+StagedDirectory::StagedDirectory(const std::string& final_path, bool force)
+    : final_path_(final_path), force_(force) {
+  std::error_code ec;
+  if (fs::exists(final_path_, ec) && !fs::is_empty(final_path_, ec) && !force_)
+    throw IoError("output folder '" + final_path_ + "' exists and is not empty (use --force)");
+  fs::path final(final_path_);
+  fs::path parent = final.parent_path().empty() ? fs::path(".") : final.parent_path();
+  staging_path_ = (parent / (final.filename().string() + ".partial")).string();
+  PrepareOutputDirectory(staging_path_, /*force=*/true);
+}
+
+void StagedDirectory::Commit() {
+  std::error_code ec;
+  if (fs::exists(final_path_, ec)) {
+    if (!fs::is_empty(final_path_, ec) && !force_)
+      throw IoError("output folder '" + final_path_ + "' appeared during the run (use --force)");
+    fs::remove_all(final_path_, ec);
+    if (ec) throw IoError("cannot remove '" + final_path_ + "': " + ec.message());
+  }
+  fs::rename(staging_path_, final_path_, ec);
+  if (ec) throw IoError("cannot move '" + staging_path_ + "' to '" + final_path_ + "'");
+}
+
+}  // namespace monotag

@@ -1,0 +1,123 @@
+#include "monotag/core/trajectory.h"
+
+#include <cinttypes>
+#include <cstdio>
+#include <sstream>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+
+namespace monotag {
+namespace {
+
+std::string LineContext(const std::string& path, int line_number) {
+  return "'" + path + "' line " + std::to_string(line_number);
+}
+
+// Parses a decimal seconds string to ns without going through double, so that EuRoC-style
+// 19-digit timestamps ("1403715274.312143104") keep every nanosecond.
+bool ParseSecondsToNs(const std::string& text, TimestampNs* t_ns) {
+  const size_t dot = text.find('.');
+  try {
+    size_t used = 0;
+    const std::string integral = text.substr(0, dot);
+    const long long seconds = std::stoll(integral, &used);
+    if (used != integral.size()) return false;
+    long long fraction_ns = 0;
+    if (dot != std::string::npos) {
+      std::string fraction = text.substr(dot + 1);
+      if (fraction.empty()) fraction = "0";
+      for (char c : fraction)
+        if (c < '0' || c > '9') return false;
+      fraction = (fraction + "000000000").substr(0, 9);
+      fraction_ns = std::stoll(fraction);
+    }
+    const bool negative = !integral.empty() && integral[0] == '-';
+    *t_ns = seconds * kNanosecondsPerSecond + (negative ? -fraction_ns : fraction_ns);
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+Trajectory ReadTumTrajectory(const std::string& path) {
+  std::istringstream in(ReadTextFile(path));
+  Trajectory trajectory;
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::string stamp;
+    double tx, ty, tz, qx, qy, qz, qw;
+    if (!(fields >> stamp >> tx >> ty >> tz >> qx >> qy >> qz >> qw))
+      throw IoError(LineContext(path, line_number) + ": expected 8 TUM fields");
+    StampedPose pose;
+    if (!ParseSecondsToNs(stamp, &pose.timestamp_ns))
+      throw IoError(LineContext(path, line_number) + ": bad timestamp '" + stamp + "'");
+    const Eigen::Quaterniond q(qw, qx, qy, qz);
+    if (std::abs(q.norm() - 1.0) > 1e-3)
+      throw IoError(LineContext(path, line_number) + ": quaternion is not unit-norm");
+    pose.world_from_body = Rigid3d(q, Eigen::Vector3d(tx, ty, tz));
+    trajectory.push_back(pose);
+  }
+  return trajectory;
+}
+
+Trajectory ReadEurocTrajectory(const std::string& path) {
+  std::istringstream in(ReadTextFile(path));
+  Trajectory trajectory;
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line[0] == '#') continue;
+    for (char& c : line)
+      if (c == ',') c = ' ';
+    std::istringstream fields(line);
+    long long t_ns;
+    double px, py, pz, qw, qx, qy, qz;
+    if (!(fields >> t_ns >> px >> py >> pz >> qw >> qx >> qy >> qz))
+      throw IoError(LineContext(path, line_number) + ": expected EuRoC fields t,p,q");
+    trajectory.push_back(
+        {t_ns, Rigid3d(Eigen::Quaterniond(qw, qx, qy, qz), Eigen::Vector3d(px, py, pz))});
+  }
+  return trajectory;
+}
+
+Trajectory ReadTrajectory(const std::string& path) {
+  const std::string content = ReadTextFile(path);
+  std::istringstream in(content);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    return line.find(',') != std::string::npos ? ReadEurocTrajectory(path)
+                                               : ReadTumTrajectory(path);
+  }
+  return {};
+}
+
+std::string FormatTumTrajectory(const Trajectory& trajectory) {
+  std::string out;
+  char buffer[256];
+  for (const StampedPose& pose : trajectory) {
+    Eigen::Quaterniond q = pose.world_from_body.rotation.normalized();
+    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+    const Eigen::Vector3d& t = pose.world_from_body.translation;
+    const long long seconds = pose.timestamp_ns / kNanosecondsPerSecond;
+    const long long fraction = pose.timestamp_ns % kNanosecondsPerSecond;
+    std::snprintf(buffer, sizeof(buffer), "%lld.%09lld %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
+                  seconds, fraction, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+    out += buffer;
+  }
+  return out;
+}
+
+void WriteTumTrajectory(const std::string& path, const Trajectory& trajectory) {
+  WriteFileAtomically(path, FormatTumTrajectory(trajectory));
+}
+
+}  // namespace monotag

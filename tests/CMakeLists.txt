@@ -1,0 +1,19 @@
+include(GoogleTest)
+
+# One GoogleTest executable per module (tests/<module>/), sharing a main that seeds RNGs.
+add_library(monotag_test_main STATIC test_main.cc)
+target_link_libraries(monotag_test_main PUBLIC GTest::gtest GTest::gmock)
+
+function(monotag_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE monotag_test_main ${ARG_LIBS} monotag_warnings)
+  target_compile_definitions(${name} PRIVATE
+    MONOTAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MONOTAG_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+monotag_add_test(core_test
+  SOURCES core/geometry_test.cc core/camera_test.cc core/trajectory_test.cc core/file_io_test.cc
+  LIBS monotag::core opencv_core opencv_calib3d)
