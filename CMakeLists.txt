@@ -31,7 +31,7 @@ add_library(monotag_warnings INTERFACE)
 target_compile_options(monotag_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 add_subdirectory(core)
-#add_subdirectory(frontend)
+add_subdirectory(frontend)
 #add_subdirectory(benchmarks/eval)
 #add_subdirectory(tools/synth)
 #add_subdirectory(tools/cli)

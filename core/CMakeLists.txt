@@ -8,6 +8,7 @@ add_library(monotag_core
   src/logging.cc
   src/rigid3.cc
   src/sim3.cc
+  src/time.cc
   src/trajectory.cc
 )
 add_library(monotag::core ALIAS monotag_core)

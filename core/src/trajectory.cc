@@ -14,32 +14,6 @@ std::string LineContext(const std::string& path, int line_number) {
   return "'" + path + "' line " + std::to_string(line_number);
 }
 
-// Parses a decimal seconds string to ns without going through double, so that EuRoC-style
-// 19-digit timestamps ("1403715274.312143104") keep every nanosecond.
-bool ParseSecondsToNs(const std::string& text, TimestampNs* t_ns) {
-  const size_t dot = text.find('.');
-  try {
-    size_t used = 0;
-    const std::string integral = text.substr(0, dot);
-    const long long seconds = std::stoll(integral, &used);
-    if (used != integral.size()) return false;
-    long long fraction_ns = 0;
-    if (dot != std::string::npos) {
-      std::string fraction = text.substr(dot + 1);
-      if (fraction.empty()) fraction = "0";
-      for (char c : fraction)
-        if (c < '0' || c > '9') return false;
-      fraction = (fraction + "000000000").substr(0, 9);
-      fraction_ns = std::stoll(fraction);
-    }
-    const bool negative = !integral.empty() && integral[0] == '-';
-    *t_ns = seconds * kNanosecondsPerSecond + (negative ? -fraction_ns : fraction_ns);
-    return true;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
 }  // namespace
 
 Trajectory ReadTumTrajectory(const std::string& path) {
@@ -56,7 +30,7 @@ Trajectory ReadTumTrajectory(const std::string& path) {
     if (!(fields >> stamp >> tx >> ty >> tz >> qx >> qy >> qz >> qw))
       throw IoError(LineContext(path, line_number) + ": expected 8 TUM fields");
     StampedPose pose;
-    if (!ParseSecondsToNs(stamp, &pose.timestamp_ns))
+    if (!ParseDecimalSecondsToNs(stamp, &pose.timestamp_ns))
       throw IoError(LineContext(path, line_number) + ": bad timestamp '" + stamp + "'");
     const Eigen::Quaterniond q(qw, qx, qy, qz);
     if (std::abs(q.norm() - 1.0) > 1e-3)

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <string>
 
 namespace monotag {
 
@@ -16,5 +17,9 @@ inline double NsToSeconds(TimestampNs t_ns) { return static_cast<double>(t_ns) *
 inline TimestampNs SecondsToNs(double t_s) {
   return static_cast<TimestampNs>(std::llround(t_s * 1e9));
 }
+
+// Parses decimal seconds ("1403715274.312143104") to ns without going through double, so
+// 19-digit timestamps keep every nanosecond. False on malformed text.
+bool ParseDecimalSecondsToNs(const std::string& text, TimestampNs* t_ns);
 
 }  // namespace monotag

@@ -1,0 +1,320 @@
+#include "monotag/frontend/recording.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <sstream>
+
+#include "image_convert.h"
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/logging.h"
+#include "monotag/frontend/calibration_io.h"
+
+#include <spdlog/spdlog.h>
+
+namespace monotag {
+namespace fs = std::filesystem;
+namespace {
+
+bool IsImageFile(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" ||
+         ext == ".tiff" || ext == ".pgm" || ext == ".ppm";
+}
+
+std::vector<std::string> ListImages(const fs::path& folder) {
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.is_regular_file() && IsImageFile(entry.path())) files.push_back(entry.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// `index timestamp_s` or `timestamp_s` per line; '#' starts a comment.
+std::vector<TimestampNs> ReadTimestampsFile(const std::string& path) {
+  std::istringstream in(ReadTextFile(path));
+  std::vector<TimestampNs> stamps;
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::vector<std::string> tokens;
+    std::string token;
+    while (fields >> token) tokens.push_back(token);
+    if (tokens.empty()) continue;
+    if (tokens.size() > 2)
+      throw IoError("timestamps '" + path + "' line " + std::to_string(line_number) +
+                    ": expected 'index timestamp_s'");
+    if (tokens.size() == 2 && tokens[0] != std::to_string(stamps.size()))
+      throw IoError("timestamps '" + path + "' line " + std::to_string(line_number) +
+                    ": frame index " + tokens[0] + " out of order (expected " +
+                    std::to_string(stamps.size()) + ")");
+    TimestampNs t_ns;
+    if (!ParseDecimalSecondsToNs(tokens.back(), &t_ns))
+      throw IoError("timestamps '" + path + "' line " + std::to_string(line_number) +
+                    ": bad timestamp '" + tokens.back() + "'");
+    stamps.push_back(t_ns);
+  }
+  return stamps;
+}
+
+// Where timestamps come from: a table (file / csv) or a constant rate.
+class Clock {
+ public:
+  Clock(std::vector<TimestampNs> table, std::string table_origin, double fps)
+      : table_(std::move(table)), table_origin_(std::move(table_origin)), fps_(fps) {}
+
+  TimestampNs At(int64_t index) const {
+    if (table_origin_.empty()) {
+      return static_cast<TimestampNs>(std::llround(static_cast<double>(index) * 1e9 / fps_));
+    }
+    if (index >= static_cast<int64_t>(table_.size()))
+      throw IoError("timestamps '" + table_origin_ + "' have " + std::to_string(table_.size()) +
+                    " entries but the recording has more frames (frame " + std::to_string(index) +
+                    ")");
+    return table_[index];
+  }
+  bool has_table() const { return !table_origin_.empty(); }
+  size_t table_size() const { return table_.size(); }
+  const std::string& origin() const { return table_origin_; }
+
+ private:
+  std::vector<TimestampNs> table_;
+  std::string table_origin_;
+  double fps_;
+};
+
+Clock MakeClock(const FrameSourceOptions& options, const std::string& default_timestamps,
+                const std::string& input, double input_fps) {
+  std::string path = options.timestamps_path;
+  if (path.empty() && !default_timestamps.empty() && fs::exists(default_timestamps))
+    path = default_timestamps;
+  if (!path.empty()) return Clock(ReadTimestampsFile(path), path, 0.0);
+  const double fps = input_fps > 0.0 ? input_fps : options.fallback_fps;
+  if (!(fps > 0.0)) throw ConfigError("fps must be positive, got " + std::to_string(fps));
+  Log()->warn("'{}' has no timestamps: using a constant {} fps", input, fps);
+  return Clock({}, "", fps);
+}
+
+// Enforces what every source guarantees: one image size, strictly increasing timestamps.
+class FrameChecks {
+ public:
+  void Check(const RecordingFrame& frame, const std::string& timestamps_origin) {
+    if (count_ > 0) {
+      if (frame.image.width != width_ || frame.image.height != height_)
+        throw IoError("frame " + std::to_string(frame.index) + " ('" + frame.origin + "') is " +
+                      std::to_string(frame.image.width) + "x" + std::to_string(frame.image.height) +
+                      " but earlier frames are " + std::to_string(width_) + "x" +
+                      std::to_string(height_));
+      if (frame.timestamp_ns <= last_timestamp_ns_)
+        throw IoError("timestamps" +
+                      (timestamps_origin.empty() ? std::string() : " '" + timestamps_origin + "'") +
+                      " are not increasing at frame " + std::to_string(frame.index) + " ('" +
+                      frame.origin + "')");
+    }
+    width_ = frame.image.width;
+    height_ = frame.image.height;
+    last_timestamp_ns_ = frame.timestamp_ns;
+    ++count_;
+  }
+
+ private:
+  int64_t count_ = 0;
+  int width_ = 0;
+  int height_ = 0;
+  TimestampNs last_timestamp_ns_ = 0;
+};
+
+class ImageListSource : public FrameSource {
+ public:
+  ImageListSource(std::vector<std::string> files, Clock clock, bool grayscale,
+                  std::string description)
+      : files_(std::move(files)),
+        clock_(std::move(clock)),
+        grayscale_(grayscale),
+        description_(std::move(description)) {
+    if (clock_.has_table() && clock_.table_size() != files_.size())
+      throw IoError("timestamps '" + clock_.origin() + "' have " +
+                    std::to_string(clock_.table_size()) + " entries for " +
+                    std::to_string(files_.size()) + " images");
+  }
+
+  bool Next(RecordingFrame* frame) override {
+    if (next_ >= static_cast<int64_t>(files_.size())) return false;
+    const std::string& file = files_[next_];
+    const cv::Mat mat = cv::imread(file, cv::IMREAD_UNCHANGED);
+    if (mat.empty()) throw IoError("cannot read image '" + file + "' (frame " + std::to_string(next_) + ")");
+    frame->index = next_;
+    frame->origin = file;
+    frame->timestamp_ns = clock_.At(next_);
+    if (!ImageFromMat(mat, grayscale_, &frame->image))
+      throw IoError("image '" + file + "' has an unsupported pixel format");
+    checks_.Check(*frame, clock_.origin());
+    ++next_;
+    return true;
+  }
+  int64_t frame_count() const override { return static_cast<int64_t>(files_.size()); }
+  std::string description() const override { return description_; }
+
+ private:
+  std::vector<std::string> files_;
+  Clock clock_;
+  bool grayscale_;
+  std::string description_;
+  FrameChecks checks_;
+  int64_t next_ = 0;
+};
+
+class VideoSource : public FrameSource {
+ public:
+  VideoSource(const std::string& path, const FrameSourceOptions& options) : path_(path) {
+    if (!capture_.open(path)) throw IoError("cannot open video '" + path + "'");
+    const double fps = capture_.get(cv::CAP_PROP_FPS);
+    frame_count_ = static_cast<int64_t>(capture_.get(cv::CAP_PROP_FRAME_COUNT));
+    if (frame_count_ <= 0) frame_count_ = -1;
+    clock_ = std::make_unique<Clock>(MakeClock(options, "", path, fps > 0.0 && fps < 1000.0 ? fps : 0.0));
+    grayscale_ = options.grayscale;
+  }
+
+  bool Next(RecordingFrame* frame) override {
+    cv::Mat mat;
+    if (!capture_.read(mat) || mat.empty()) return false;
+    frame->index = next_;
+    frame->origin = path_ + "#" + std::to_string(next_);
+    frame->timestamp_ns = clock_->At(next_);
+    if (!ImageFromMat(mat, grayscale_, &frame->image))
+      throw IoError("video '" + path_ + "' frame " + std::to_string(next_) +
+                    " has an unsupported pixel format");
+    checks_.Check(*frame, clock_->origin());
+    ++next_;
+    return true;
+  }
+  int64_t frame_count() const override { return frame_count_; }
+  std::string description() const override { return "video '" + path_ + "'"; }
+
+ private:
+  std::string path_;
+  cv::VideoCapture capture_;
+  std::unique_ptr<Clock> clock_;
+  bool grayscale_ = true;
+  int64_t frame_count_ = -1;
+  FrameChecks checks_;
+  int64_t next_ = 0;
+};
+
+// EuRoC cam folder: data.csv (`#timestamp [ns],filename`) and data/.
+std::unique_ptr<FrameSource> OpenEurocCam(const fs::path& cam_dir, const FrameSourceOptions& options) {
+  const std::string csv = (cam_dir / "data.csv").string();
+  std::istringstream in(ReadTextFile(csv));
+  std::vector<std::string> files;
+  std::vector<TimestampNs> stamps;
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line[0] == '#') continue;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const size_t comma = line.find(',');
+    if (comma == std::string::npos)
+      throw IoError("'" + csv + "' line " + std::to_string(line_number) + ": expected 'timestamp,filename'");
+    try {
+      stamps.push_back(std::stoll(line.substr(0, comma)));
+    } catch (const std::exception&) {
+      throw IoError("'" + csv + "' line " + std::to_string(line_number) + ": bad timestamp");
+    }
+    std::string name = line.substr(comma + 1);
+    name.erase(0, name.find_first_not_of(' '));
+    files.push_back((cam_dir / "data" / name).string());
+  }
+  Clock clock(std::move(stamps), csv, 0.0);
+  if (!options.timestamps_path.empty()) clock = Clock(ReadTimestampsFile(options.timestamps_path), options.timestamps_path, 0.0);
+  return std::make_unique<ImageListSource>(std::move(files), std::move(clock), options.grayscale,
+                                           "EuRoC camera '" + cam_dir.string() + "'");
+}
+
+std::optional<fs::path> FindEurocCamDir(const fs::path& dir) {
+  for (const fs::path& candidate : {dir / "mav0" / "cam0", dir / "cam0", dir}) {
+    if (fs::is_regular_file(candidate / "data.csv") && fs::is_directory(candidate / "data"))
+      return candidate;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path,
+                                             const FrameSourceOptions& options) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw IoError("input '" + path + "' does not exist");
+  if (fs::is_regular_file(path, ec)) {
+    if (IsImageFile(path)) {
+      return std::make_unique<ImageListSource>(std::vector<std::string>{path},
+                                               MakeClock(options, "", path, 1.0), options.grayscale,
+                                               "image '" + path + "'");
+    }
+    return std::make_unique<VideoSource>(path, options);
+  }
+  if (const auto cam_dir = FindEurocCamDir(path)) return OpenEurocCam(*cam_dir, options);
+  std::vector<std::string> files = ListImages(path);
+  if (files.empty()) throw IoError("folder '" + path + "' holds no images");
+  const std::string stamps = (fs::path(path) / "timestamps.txt").string();
+  return std::make_unique<ImageListSource>(std::move(files), MakeClock(options, stamps, path, 0.0),
+                                           options.grayscale, "image folder '" + path + "'");
+}
+
+Recording OpenRecording(const std::string& path, const FrameSourceOptions& options_in,
+                        const std::string& calibration_path) {
+  Recording recording;
+  recording.path = path;
+  FrameSourceOptions options = options_in;
+  const fs::path root(path);
+  const fs::path manifest = root / "recording.json";
+  if (fs::is_regular_file(manifest)) {
+    nlohmann::json json;
+    try {
+      json = nlohmann::json::parse(ReadTextFile(manifest.string()));
+    } catch (const nlohmann::json::parse_error& error) {
+      throw ConfigError("'" + manifest.string() + "' is not valid JSON: " + error.what());
+    }
+    const auto field = [&](const char* name) -> std::string {
+      if (!json.contains(name)) return "";
+      if (!json[name].is_string())
+        throw ConfigError("'" + manifest.string() + "': field '" + name + "' must be a string");
+      return json[name].get<std::string>();
+    };
+    if (field("schema").rfind("monotag.recording/", 0) != 0)
+      throw ConfigError("'" + manifest.string() + "': field 'schema' must be monotag.recording/1");
+    const std::string video = field("video");
+    if (video.empty()) throw ConfigError("'" + manifest.string() + "': field 'video' is missing");
+    if (json.contains("fps")) {
+      if (!json["fps"].is_number() || !(json["fps"].get<double>() > 0.0))
+        throw ConfigError("'" + manifest.string() + "': field 'fps' must be a positive number");
+      options.fallback_fps = json["fps"].get<double>();
+    }
+    if (options.timestamps_path.empty() && !field("timestamps").empty())
+      options.timestamps_path = (root / field("timestamps")).string();
+    recording.frames = OpenFrameSource((root / video).string(), options);
+    if (!field("camera").empty() && calibration_path.empty())
+      recording.camera = ReadCalibration((root / field("camera")).string());
+    if (!field("markers").empty()) recording.markers_path = (root / field("markers")).string();
+    if (fs::is_directory(root / "gt")) recording.ground_truth_dir = (root / "gt").string();
+  } else {
+    recording.frames = OpenFrameSource(path, options);
+    if (const auto cam_dir = fs::is_directory(path) ? FindEurocCamDir(path) : std::nullopt) {
+      if (calibration_path.empty() && fs::is_regular_file(*cam_dir / "sensor.yaml"))
+        recording.camera = ReadCalibration((*cam_dir / "sensor.yaml").string());
+    }
+  }
+  if (!calibration_path.empty()) recording.camera = ReadCalibration(calibration_path);
+  return recording;
+}
+
+}  // namespace monotag
