@@ -25,6 +25,7 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d aruco)
 find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
 
 # Warnings per target, never global flags.
 add_library(monotag_warnings INTERFACE)
@@ -32,9 +33,9 @@ target_compile_options(monotag_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 add_subdirectory(core)
 add_subdirectory(frontend)
-#add_subdirectory(benchmarks/eval)
-#add_subdirectory(tools/synth)
-#add_subdirectory(tools/cli)
+add_subdirectory(benchmarks/eval)
+add_subdirectory(tools/synth)
+add_subdirectory(tools/cli)
 
 if(MONOTAG_BUILD_TESTS)
   enable_testing()

@@ -3,11 +3,12 @@
 add_library(monotag_frontend
   src/calibration_io.cc
   src/image_convert.cc
+  src/marker_dictionary.cc
   src/recording.cc
 )
 add_library(monotag::frontend ALIAS monotag_frontend)
 target_include_directories(monotag_frontend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_frontend
   PUBLIC monotag::core
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
+  PRIVATE opencv_core opencv_aruco opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
           monotag_warnings)

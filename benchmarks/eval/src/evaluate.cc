@@ -1,0 +1,227 @@
+#include "monotag/eval/evaluate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "monotag/core/alignment.h"
+#include "monotag/core/errors.h"
+
+namespace monotag::eval {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+struct Pair {
+  const EstimatedPose* estimate;
+  const StampedPose* reference;
+};
+
+const StampedPose* Associate(const Trajectory& reference, TimestampNs t, TimestampNs tolerance) {
+  auto it = std::lower_bound(reference.begin(), reference.end(), t,
+                             [](const StampedPose& p, TimestampNs value) { return p.timestamp_ns < value; });
+  const StampedPose* best = nullptr;
+  TimestampNs best_gap = tolerance + 1;
+  for (auto candidate : {it, it == reference.begin() ? it : it - 1}) {
+    if (candidate == reference.end()) continue;
+    const TimestampNs gap = std::llabs(candidate->timestamp_ns - t);
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = &*candidate;
+    }
+  }
+  return best_gap <= tolerance ? best : nullptr;
+}
+
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double position = q * (values.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(position));
+  const size_t hi = std::min(values.size() - 1, lo + 1);
+  return values[lo] + (position - lo) * (values[hi] - values[lo]);
+}
+
+double Rms(const std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  double sum = 0.0;
+  for (double v : values) sum += v * v;
+  return std::sqrt(sum / values.size());
+}
+
+// Splits the pairs (in time order) into uninterrupted intervals.
+std::vector<std::vector<Pair>> Intervals(const std::vector<Pair>& pairs, const EvalOptions& options) {
+  std::vector<std::vector<Pair>> intervals;
+  std::vector<double> gaps;
+  for (size_t i = 1; i < pairs.size(); ++i)
+    gaps.push_back(NsToSeconds(pairs[i].estimate->timestamp_ns - pairs[i - 1].estimate->timestamp_ns));
+  const double median_gap = Percentile(gaps, 0.5);
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    bool continues = false;
+    if (i > 0) {
+      const EstimatedPose& a = *pairs[i - 1].estimate;
+      const EstimatedPose& b = *pairs[i].estimate;
+      continues = (a.frame >= 0 && b.frame >= 0)
+                      ? b.frame == a.frame + 1
+                      : gaps[i - 1] <= options.max_gap_factor * median_gap;
+    }
+    if (!continues) intervals.emplace_back();
+    intervals.back().push_back(pairs[i]);
+  }
+  return intervals;
+}
+
+MapReport EvaluateMap(const std::string& map_id, const std::vector<Pair>& pairs, int64_t total_frames,
+                      const EvalOptions& options) {
+  MapReport report;
+  report.map_id = map_id;
+  report.frames = static_cast<int>(pairs.size());
+  report.coverage = total_frames > 0 ? static_cast<double>(pairs.size()) / total_frames : 0.0;
+  const bool metric = std::all_of(pairs.begin(), pairs.end(), [](const Pair& p) { return p.estimate->metric; });
+  report.align = metric ? "se3" : "sim3";
+
+  std::vector<Eigen::Vector3d> est, ref;
+  for (const Pair& p : pairs) {
+    est.push_back(p.estimate->world_from_camera.translation);
+    ref.push_back(p.reference->world_from_body.translation);
+  }
+  const auto sim3 = AlignUmeyama(est, ref, /*estimate_scale=*/true);
+  const auto se3 = AlignUmeyama(est, ref, /*estimate_scale=*/false);
+  if (!sim3 || !se3) {
+    // Too few or collinear samples: align by the first pose (rotation and position).
+    const Rigid3d ref_from_est = pairs.front().reference->world_from_body *
+                                 pairs.front().estimate->world_from_camera.Inverse();
+    report.ref_from_est = Sim3d(ref_from_est);
+    report.sim3_scale = 1.0;
+  } else {
+    report.ref_from_est = metric ? *se3 : *sim3;
+    report.sim3_scale = sim3->scale();
+  }
+
+  std::vector<double> position_errors, rotation_errors, sim3_errors;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const Rigid3d aligned = report.ref_from_est.TransformPose(pairs[i].estimate->world_from_camera);
+    report.aligned_positions.push_back(aligned.translation);
+    report.reference_positions.push_back(ref[i]);
+    position_errors.push_back((aligned.translation - ref[i]).norm());
+    rotation_errors.push_back(
+        RotationAngleBetween(aligned.rotation, pairs[i].reference->world_from_body.rotation) * kRadToDeg);
+    if (sim3) sim3_errors.push_back(((*sim3) * est[i] - ref[i]).norm());
+  }
+  report.ate_rmse_m = Rms(position_errors);
+  report.ate_median_m = Percentile(position_errors, 0.5);
+  report.ate_p95_m = Percentile(position_errors, 0.95);
+  report.ate_max_m = *std::max_element(position_errors.begin(), position_errors.end());
+  report.rot_rmse_deg = Rms(rotation_errors);
+  report.sim3_ate_rmse_m = Rms(sim3_errors.empty() ? position_errors : sim3_errors);
+
+  // RPE over delta seconds, only inside uninterrupted intervals; the estimate's relative
+  // translation is scaled by the alignment scale (1 for metric maps).
+  const double scale = report.ref_from_est.scale();
+  std::vector<double> trans_errors, rot_errors;
+  const TimestampNs delta = SecondsToNs(options.rpe_delta_s);
+  const TimestampNs slack = SecondsToNs(options.association_tolerance_s);
+  for (const auto& interval : Intervals(pairs, options)) {
+    size_t j = 0;
+    for (size_t i = 0; i < interval.size(); ++i) {
+      const TimestampNs target = interval[i].estimate->timestamp_ns + delta;
+      j = std::max(j, i + 1);
+      while (j < interval.size() && interval[j].estimate->timestamp_ns < target - slack) ++j;
+      if (j >= interval.size()) break;
+      if (std::llabs(interval[j].estimate->timestamp_ns - target) > slack) continue;
+      const Rigid3d est_rel = interval[i].estimate->world_from_camera.Inverse() * interval[j].estimate->world_from_camera;
+      const Rigid3d ref_rel = interval[i].reference->world_from_body.Inverse() * interval[j].reference->world_from_body;
+      const Rigid3d scaled_est(est_rel.rotation, est_rel.translation * scale);
+      const Rigid3d error = ref_rel.Inverse() * scaled_est;
+      trans_errors.push_back(error.translation.norm() * 1000.0);
+      rot_errors.push_back(RotationVectorFromQuaternion(error.rotation).norm() * kRadToDeg);
+    }
+  }
+  report.rpe_pairs = static_cast<int>(trans_errors.size());
+  report.rpe_1s_trans_mm = Rms(trans_errors);
+  report.rpe_1s_rot_deg = Rms(rot_errors);
+  return report;
+}
+
+nlohmann::json MapJson(const MapReport& m) {
+  return {{"map_id", m.map_id},
+          {"align", m.align},
+          {"frames", m.frames},
+          {"coverage", m.coverage},
+          {"ate_rmse_m", m.ate_rmse_m},
+          {"ate_median_m", m.ate_median_m},
+          {"ate_p95_m", m.ate_p95_m},
+          {"ate_max_m", m.ate_max_m},
+          {"rot_rmse_deg", m.rot_rmse_deg},
+          {"rpe_1s_trans_mm", m.rpe_1s_trans_mm},
+          {"rpe_1s_rot_deg", m.rpe_1s_rot_deg},
+          {"rpe_pairs", m.rpe_pairs},
+          {"sim3_scale", m.sim3_scale},
+          {"sim3_ate_rmse_m", m.sim3_ate_rmse_m}};
+}
+
+}  // namespace
+
+EvalReport Evaluate(const Estimate& estimate, const Trajectory& reference_in, const EvalOptions& options) {
+  Trajectory reference = reference_in;
+  std::sort(reference.begin(), reference.end(),
+            [](const StampedPose& a, const StampedPose& b) { return a.timestamp_ns < b.timestamp_ns; });
+  const TimestampNs tolerance = SecondsToNs(options.association_tolerance_s);
+  std::map<std::string, std::vector<Pair>> by_map;
+  for (const EstimatedPose& pose : estimate.poses) {
+    if (const StampedPose* ref = Associate(reference, pose.timestamp_ns, tolerance))
+      by_map[pose.map_id].push_back({&pose, ref});
+  }
+  EvalReport report;
+  report.valid_frames = static_cast<int64_t>(estimate.poses.size());
+  report.total_frames = estimate.total_frames > 0 ? estimate.total_frames
+                                                  : static_cast<int64_t>(reference.size());
+  if (by_map.empty())
+    throw RunError("no estimated pose could be associated with the reference within " +
+                   std::to_string(options.association_tolerance_s) + " s");
+  for (auto& [map_id, pairs] : by_map) {
+    std::sort(pairs.begin(), pairs.end(),
+              [](const Pair& a, const Pair& b) { return a.estimate->timestamp_ns < b.estimate->timestamp_ns; });
+    report.maps.push_back(EvaluateMap(map_id, pairs, report.total_frames, options));
+  }
+  // Primary = most evaluated frames, never chosen by error; ties broken by map id.
+  std::stable_sort(report.maps.begin(), report.maps.end(),
+                   [](const MapReport& a, const MapReport& b) { return a.frames > b.frames; });
+  return report;
+}
+
+nlohmann::json ReportToJson(const EvalReport& report) {
+  nlohmann::json j;
+  j["schema"] = "monotag.eval/1";
+  j["primary"] = report.maps.empty() ? nlohmann::json() : MapJson(report.maps.front());
+  j["maps"] = nlohmann::json::array();
+  for (const MapReport& m : report.maps) j["maps"].push_back(MapJson(m));
+  j["total_frames"] = report.total_frames;
+  j["valid_frames"] = report.valid_frames;
+  j["num_maps"] = report.maps.size();
+  return j;
+}
+
+std::string FormatReportTable(const EvalReport& report) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof(line), "%-10s %-5s %7s %8s %10s %10s %10s %9s %10s %9s %8s\n", "map", "align",
+                "frames", "coverage", "ate_rmse_m", "ate_med_m", "ate_max_m", "rot_deg", "rpe1s_mm",
+                "rpe1s_deg", "scale");
+  out += line;
+  for (const MapReport& m : report.maps) {
+    std::snprintf(line, sizeof(line), "%-10s %-5s %7d %8.3f %10.4f %10.4f %10.4f %9.3f %10.2f %9.3f %8.4f\n",
+                  m.map_id.c_str(), m.align.c_str(), m.frames, m.coverage, m.ate_rmse_m, m.ate_median_m,
+                  m.ate_max_m, m.rot_rmse_deg, m.rpe_1s_trans_mm, m.rpe_1s_rot_deg, m.sim3_scale);
+    out += line;
+  }
+  std::snprintf(line, sizeof(line), "total frames %lld, valid %lld, maps %zu\n",
+                static_cast<long long>(report.total_frames), static_cast<long long>(report.valid_frames),
+                report.maps.size());
+  out += line;
+  return out;
+}
+
+}  // namespace monotag::eval

@@ -1,0 +1,55 @@
+#include "eval_command.h"
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "monotag/core/file_io.h"
+#include "monotag/core/trajectory.h"
+#include "monotag/eval/evaluate.h"
+#include "output_guard.h"
+#include "trajectory_plot.h"
+
+namespace monotag::cli {
+namespace {
+
+struct EvalArgs {
+  std::string estimate;
+  std::string reference;
+  std::string json;
+  std::string plot;
+  double tolerance_s = 0.02;
+  double rpe_delta_s = 1.0;
+  bool force = false;
+};
+
+void RunEval(const EvalArgs& args) {
+  RefuseToOverwrite(args.json, args.force);
+  RefuseToOverwrite(args.plot, args.force);
+  const eval::Estimate estimate = eval::ReadEstimate(args.estimate);
+  const Trajectory reference = ReadTrajectory(args.reference);
+  eval::EvalOptions options;
+  options.association_tolerance_s = args.tolerance_s;
+  options.rpe_delta_s = args.rpe_delta_s;
+  const eval::EvalReport report = eval::Evaluate(estimate, reference, options);
+  std::printf("%s", eval::FormatReportTable(report).c_str());
+  if (!args.json.empty()) WriteFileAtomically(args.json, eval::ReportToJson(report).dump(2) + "\n");
+  if (!args.plot.empty()) WriteTopDownPlot(report, args.plot);
+}
+
+}  // namespace
+
+void AddEvalCommand(CLI::App* app) {
+  auto args = std::make_shared<EvalArgs>();
+  CLI::App* cmd = app->add_subcommand("eval", "Evaluate an estimated trajectory against a reference");
+  cmd->add_option("--est", args->estimate, "Output folder, frames.jsonl or TUM file")->required();
+  cmd->add_option("--ref", args->reference, "Reference trajectory: TUM or EuRoC csv")->required();
+  cmd->add_option("--json", args->json, "Write the report as JSON");
+  cmd->add_option("--plot", args->plot, "Write a top-down PNG plot");
+  cmd->add_option("--tolerance", args->tolerance_s, "Timestamp association tolerance (s)");
+  cmd->add_option("--rpe-delta", args->rpe_delta_s, "RPE interval (s)");
+  cmd->add_flag("--force", args->force, "Replace existing report files");
+  cmd->callback([args] { RunEval(*args); });
+}
+
+}  // namespace monotag::cli

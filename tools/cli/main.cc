@@ -1,0 +1,33 @@
+// monotag: the command-line entry point. Exit codes: 0 ok, 1 failed run,
+// 2 usage/config error, 3 I/O error.
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "eval_command.h"
+#include "monotag/core/errors.h"
+#include "monotag/core/logging.h"
+#include "synth_command.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"MonoTag: metric camera and wrist trajectories from one monocular video"};
+  app.require_subcommand(1);
+  int verbosity = 1;
+  app.add_option("-v,--verbosity", verbosity, "0 warnings, 1 info, 2 debug")->check(CLI::Range(0, 2));
+  app.parse_complete_callback([&] { monotag::SetLogVerbosity(verbosity); });
+  monotag::cli::AddSynthCommand(&app);
+  monotag::cli::AddEvalCommand(&app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    const int code = app.exit(error);
+    return code == 0 ? 0 : 2;
+  } catch (const monotag::Error& error) {
+    monotag::Log()->error("{}", error.what());
+    return error.exit_code();
+  } catch (const std::exception& error) {
+    monotag::Log()->error("unexpected failure: {}", error.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,16 @@
+#pragma once
+// Built-in scenarios (DESIGN.md §7): desk_loop, two_stations, wrist_static, wrist_dynamic,
+// low_texture, no_markers, and the helper scenes used by tests and benchmarks.
+
+#include <string>
+#include <vector>
+
+#include "monotag/synth/scene.h"
+
+namespace monotag::synth {
+
+std::vector<std::string> ScenarioNames();
+// Throws ConfigError listing the known names for an unknown one.
+Scene MakeScenario(const std::string& name, uint32_t seed);
+
+}  // namespace monotag::synth

@@ -1,0 +1,316 @@
+#include "monotag/synth/scenarios.h"
+
+#include <cmath>
+#include <functional>
+#include <map>
+
+#include "monotag/core/errors.h"
+#include "monotag/synth/motion.h"
+
+namespace monotag::synth {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+Eigen::Quaterniond Yaw(double deg) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d::UnitZ()));
+}
+
+TextureSpec Texture(uint32_t seed, const std::string& type = "blocks", double mean = 0.55) {
+  TextureSpec t;
+  t.type = type;
+  t.seed = seed;
+  t.mean = mean;
+  return t;
+}
+
+// A closed room: floor, ceiling and four walls, all facing inwards.
+void AddRoom(Scene* scene, double x0, double x1, double y0, double y1, double height,
+             const std::string& texture_type) {
+  const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2, w = x1 - x0, d = y1 - y0;
+  auto surface = [&](const std::string& name, const Eigen::Matrix3d& axes,
+                     const Eigen::Vector3d& centre, double sw, double sh, uint32_t seed, double mean) {
+    SurfaceSpec s;
+    s.name = name;
+    s.world_from_surface = Rigid3d(Eigen::Quaterniond(axes), centre);
+    s.width_m = sw;
+    s.height_m = sh;
+    s.texture = Texture(seed, texture_type, mean);
+    s.texture.texel_m = 0.004;
+    s.texture.feature_scales_m = {0.3, 0.1, 0.03};
+    scene->surfaces.push_back(s);
+  };
+  const Eigen::Vector3d ex = Eigen::Vector3d::UnitX(), ey = Eigen::Vector3d::UnitY(),
+                        ez = Eigen::Vector3d::UnitZ();
+  auto axes = [](const Eigen::Vector3d& u, const Eigen::Vector3d& v, const Eigen::Vector3d& n) {
+    Eigen::Matrix3d m;
+    m << u, v, n;
+    return m;
+  };
+  surface("floor", axes(ex, ey, ez), {cx, cy, 0.0}, w, d, 101, 0.45);
+  surface("ceiling", axes(ex, -ey, -ez), {cx, cy, height}, w, d, 102, 0.7);
+  surface("wall_north", axes(-ex, -ez, -ey), {cx, y1, height / 2}, w, height, 103, 0.6);
+  surface("wall_south", axes(ex, -ez, ey), {cx, y0, height / 2}, w, height, 104, 0.6);
+  surface("wall_east", axes(ey, -ez, -ex), {x1, cy, height / 2}, d, height, 105, 0.55);
+  surface("wall_west", axes(-ey, -ez, ex), {x0, cy, height / 2}, d, height, 106, 0.55);
+}
+
+// A desk top at `height` with a few objects on it (boxes: books, a monitor, a mug).
+void AddDesk(Scene* scene, const std::string& name, const Eigen::Vector3d& centre, double yaw_deg,
+             uint32_t seed, const std::string& texture_type) {
+  const Eigen::Quaterniond yaw = Yaw(yaw_deg);
+  SurfaceSpec top;
+  top.name = name + "_top";
+  top.world_from_surface = Rigid3d(yaw, centre);
+  top.width_m = 1.4;
+  top.height_m = 0.8;
+  top.texture = Texture(seed, texture_type, 0.5);
+  top.texture.texel_m = 0.0015;
+  scene->surfaces.push_back(top);
+  struct Item { Eigen::Vector3d offset, size; double yaw; };
+  const Item items[] = {{{-0.45, 0.25, 0.0}, {0.22, 0.30, 0.05}, 10.0},
+                        {{0.0, 0.33, 0.0}, {0.55, 0.06, 0.35}, 0.0},
+                        {{0.48, 0.15, 0.0}, {0.08, 0.08, 0.10}, 0.0},
+                        {{0.42, -0.22, 0.0}, {0.16, 0.12, 0.03}, -25.0}};
+  uint32_t s = seed * 10;
+  for (const Item& item : items) {
+    BoxSpec box;
+    box.name = name + "_item" + std::to_string(s % 10);
+    Eigen::Vector3d offset = item.offset;
+    offset.z() = item.size.z() / 2;
+    box.world_from_box = Rigid3d(yaw * Yaw(item.yaw), centre + yaw * offset);
+    box.size_m = item.size;
+    box.texture = Texture(s++, texture_type, 0.5);
+    box.texture.texel_m = 0.0015;
+    box.texture.feature_scales_m = {0.05, 0.015, 0.005};
+    scene->boxes.push_back(box);
+  }
+}
+
+void AddDeskMarker(Scene* scene, int id, const Eigen::Vector3d& position, double yaw_deg,
+                   double side_m = 0.048) {
+  MarkerSpec marker;
+  marker.id = id;
+  marker.side_m = side_m;
+  marker.parent_from_marker = Rigid3d(Yaw(yaw_deg), position);
+  scene->markers.push_back(marker);
+}
+
+// A loop over a desk: the camera circles in front of it while looking at the desk top.
+std::vector<CameraWaypoint> DeskLoopPath(const Eigen::Vector3d& desk, double duration_s) {
+  std::vector<CameraWaypoint> path;
+  const int n = 9;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * 3.14159265358979 * i / (n - 1);
+    CameraWaypoint w;
+    w.t_s = duration_s * i / (n - 1);
+    w.position_m = desk + Eigen::Vector3d(0.28 * std::sin(a), -0.42 + 0.12 * (1 - std::cos(a)),
+                                          0.42 + 0.06 * std::sin(2 * a));
+    w.look_at_m = desk + Eigen::Vector3d(0.08 * std::sin(a), 0.05, 0.0);
+    path.push_back(w);
+  }
+  return path;
+}
+
+Scene BaseDeskScene(const std::string& name, uint32_t seed, const std::string& texture_type) {
+  Scene scene;
+  scene.name = name;
+  scene.seed = seed;
+  scene.fps = 30.0;
+  scene.camera.hfov_deg = 70.0;
+  AddRoom(&scene, -2.5, 2.5, -2.5, 2.5, 2.7, texture_type);
+  AddDesk(&scene, "desk", {0.0, 0.6, 0.75}, 0.0, 11, texture_type);
+  scene.jitter.seed = seed + 3;
+  return scene;
+}
+
+Scene DeskLoop(uint32_t seed) {
+  Scene scene = BaseDeskScene("desk_loop", seed, "blocks");
+  AddDeskMarker(&scene, 0, {-0.13, 0.52, 0.75}, 12.0);
+  AddDeskMarker(&scene, 1, {0.16, 0.62, 0.75}, -20.0);
+  scene.frames = 300;
+  scene.camera_path = DeskLoopPath({0.0, 0.6, 0.75}, 10.0);
+  return scene;
+}
+
+Scene LowTexture(uint32_t seed) {
+  Scene scene = BaseDeskScene("low_texture", seed, "flat");
+  AddDeskMarker(&scene, 0, {-0.13, 0.52, 0.75}, 12.0);
+  AddDeskMarker(&scene, 1, {0.16, 0.62, 0.75}, -20.0);
+  scene.frames = 300;
+  scene.camera_path = DeskLoopPath({0.0, 0.6, 0.75}, 10.0);
+  return scene;
+}
+
+Scene NoMarkers(uint32_t seed) {
+  Scene scene = BaseDeskScene("no_markers", seed, "blocks");
+  scene.frames = 300;
+  scene.camera_path = DeskLoopPath({0.0, 0.6, 0.75}, 10.0);
+  return scene;
+}
+
+// Two workstations never seen together: A on the north wall, B on the east wall 6 m away.
+Scene TwoStations(uint32_t seed) {
+  Scene scene;
+  scene.name = "two_stations";
+  scene.seed = seed;
+  scene.camera.hfov_deg = 70.0;
+  scene.jitter.seed = seed + 3;
+  AddRoom(&scene, -2.0, 7.5, -2.0, 2.6, 2.7, "blocks");
+  const Eigen::Vector3d a(0.0, 2.0, 0.75);   // desk A, facing south (camera looks north)
+  const Eigen::Vector3d b(6.8, 0.0, 0.75);   // desk B, facing west (camera looks east)
+  AddDesk(&scene, "desk_a", a, 0.0, 21, "blocks");
+  AddDesk(&scene, "desk_b", b, -90.0, 31, "blocks");
+  AddDeskMarker(&scene, 0, a + Eigen::Vector3d(-0.14, -0.08, 0.0), 8.0);
+  AddDeskMarker(&scene, 1, a + Eigen::Vector3d(0.15, 0.02, 0.0), -15.0);
+  AddDeskMarker(&scene, 2, b + Eigen::Vector3d(-0.08, 0.14, 0.0), 80.0);
+  AddDeskMarker(&scene, 3, b + Eigen::Vector3d(0.02, -0.15, 0.0), 100.0);
+  const Eigen::Vector3d eye_a = a + Eigen::Vector3d(0.0, -0.5, 0.45);
+  const Eigen::Vector3d eye_b = b + Eigen::Vector3d(-0.5, 0.0, 0.45);
+  const Eigen::Vector3d up(0, 0, 1.55 - 0.75 - 0.45);
+  auto wp = [](double t, const Eigen::Vector3d& p, const Eigen::Vector3d& l) {
+    CameraWaypoint w;
+    w.t_s = t;
+    w.position_m = p;
+    w.look_at_m = l;
+    return w;
+  };
+  scene.camera_path = {
+      wp(0.0, eye_a + Eigen::Vector3d(-0.1, 0, 0), a),
+      wp(2.0, eye_a + Eigen::Vector3d(0.12, 0.05, 0.02), a + Eigen::Vector3d(0.05, 0, 0)),
+      wp(3.5, eye_a + up * 0.5, a + Eigen::Vector3d(1.0, -0.3, 0.5)),
+      wp(5.0, Eigen::Vector3d(1.5, 0.8, 1.55), Eigen::Vector3d(5.0, 0.3, 1.3)),
+      wp(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
+      wp(9.5, eye_b, b),
+      wp(11.5, eye_b + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
+      wp(13.0, eye_b + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
+      wp(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
+      wp(18.0, eye_a + Eigen::Vector3d(0.1, 0, 0), a),
+      wp(20.0, eye_a + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),
+  };
+  scene.frames = 600;
+  return scene;
+}
+
+ConstellationSpec MakeConstellation(const std::string& name, int first_id) {
+  ConstellationSpec c;
+  c.name = name;
+  c.body_size_m = Eigen::Vector3d(0.06, 0.06, 0.04);
+  c.texture = Texture(77, "noise", 0.35);
+  c.texture.texel_m = 0.0005;
+  const double side = 0.03;
+  const double hx = c.body_size_m.x() / 2, hy = c.body_size_m.y() / 2, hz = c.body_size_m.z() / 2;
+  // Marker frames: z = outward face normal, y = body up (+z) on the side faces.
+  struct Face { Eigen::Vector3d x, y, z; double offset; };
+  const Face faces[] = {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, hz},
+                        {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}, hx},
+                        {{0, -1, 0}, {0, 0, 1}, {-1, 0, 0}, hx},
+                        {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}, hy},
+                        {{1, 0, 0}, {0, 0, 1}, {0, -1, 0}, hy}};
+  int id = first_id;
+  for (const Face& f : faces) {
+    Eigen::Matrix3d axes;
+    axes << f.x, f.y, f.z;
+    MarkerSpec m;
+    m.id = id++;
+    m.side_m = side;
+    m.parent_from_marker = Rigid3d(Eigen::Quaterniond(axes), f.z * f.offset);
+    c.markers.push_back(m);
+  }
+  return c;
+}
+
+Scene WristStatic(uint32_t seed) {
+  Scene scene = BaseDeskScene("wrist_static", seed, "blocks");
+  AddDeskMarker(&scene, 0, {-0.25, 0.52, 0.75}, 12.0);
+  AddDeskMarker(&scene, 1, {0.22, 0.64, 0.75}, -20.0);
+  ConstellationSpec c = MakeConstellation("left", 10);
+  BodyWaypoint rest;
+  rest.position_m = Eigen::Vector3d(0.0, 0.55, 0.75 + c.body_size_m.z() / 2);
+  rest.rpy_deg = Eigen::Vector3d(0, 0, 25);
+  c.path = {rest};
+  scene.constellations.push_back(c);
+  scene.frames = 240;
+  scene.camera_path = DeskLoopPath({0.0, 0.6, 0.75}, 8.0);
+  return scene;
+}
+
+Scene WristDynamic(uint32_t seed) {
+  Scene scene = BaseDeskScene("wrist_dynamic", seed, "blocks");
+  AddDeskMarker(&scene, 0, {-0.25, 0.52, 0.75}, 12.0);
+  AddDeskMarker(&scene, 1, {0.22, 0.64, 0.75}, -20.0);
+  ConstellationSpec c = MakeConstellation("right", 20);
+  const double duration = 8.0;
+  for (int i = 0; i <= 8; ++i) {
+    const double a = 2 * 3.14159265358979 * i / 8;
+    BodyWaypoint w;
+    w.t_s = duration * i / 8;
+    w.position_m = Eigen::Vector3d(0.12 * std::sin(a), 0.45 + 0.05 * std::cos(a), 0.88 + 0.05 * std::sin(2 * a));
+    w.rpy_deg = Eigen::Vector3d(20 * std::sin(a), 15 * std::cos(a), 40 * std::sin(a));
+    c.path.push_back(w);
+  }
+  scene.constellations.push_back(c);
+  scene.frames = 240;
+  scene.camera_path = DeskLoopPath({0.0, 0.6, 0.75}, duration);
+  return scene;
+}
+
+// The camera recedes from and approaches a board of markers so that their projected
+// size sweeps ~12-150 px: the corner-accuracy benchmark and the renderer's exactness tests.
+Scene MarkerSizes(uint32_t seed) {
+  Scene scene;
+  scene.name = "marker_sizes";
+  scene.seed = seed;
+  scene.camera.hfov_deg = 70.0;
+  scene.jitter.seed = seed + 3;
+  scene.jitter.rotation_deg = 0.2;
+  AddRoom(&scene, -3, 3, -3, 3, 2.7, "blocks");
+  AddDesk(&scene, "desk", {0.0, 0.6, 0.75}, 0.0, 11, "blocks");
+  int id = 0;
+  for (int row = 0; row < 2; ++row)
+    for (int col = 0; col < 3; ++col)
+      AddDeskMarker(&scene, id++, {-0.2 + 0.2 * col, 0.45 + 0.16 * row, 0.75}, 15.0 * (col - 1) + 5 * row,
+                    row == 0 ? 0.048 : 0.03);
+  auto wp = [](double t, const Eigen::Vector3d& p, const Eigen::Vector3d& l) {
+    CameraWaypoint w;
+    w.t_s = t;
+    w.position_m = p;
+    w.look_at_m = l;
+    return w;
+  };
+  const Eigen::Vector3d target(0.0, 0.53, 0.75);
+  scene.camera_path = {wp(0.0, {0.05, 0.25, 1.0}, target), wp(3.0, {-0.3, -0.6, 1.6}, target),
+                       wp(6.0, {0.2, -0.1, 1.05}, target), wp(8.0, {0.35, 0.15, 0.95}, target)};
+  scene.frames = 240;
+  return scene;
+}
+
+const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
+  static const std::map<std::string, std::function<Scene(uint32_t)>> registry = {
+      {"desk_loop", DeskLoop},         {"two_stations", TwoStations},
+      {"wrist_static", WristStatic},   {"wrist_dynamic", WristDynamic},
+      {"low_texture", LowTexture},     {"no_markers", NoMarkers},
+      {"marker_sizes", MarkerSizes},
+  };
+  return registry;
+}
+
+}  // namespace
+
+std::vector<std::string> ScenarioNames() {
+  std::vector<std::string> names;
+  for (const auto& entry : Registry()) names.push_back(entry.first);
+  return names;
+}
+
+Scene MakeScenario(const std::string& name, uint32_t seed) {
+  const auto it = Registry().find(name);
+  if (it == Registry().end()) {
+    std::string known;
+    for (const auto& n : ScenarioNames()) known += (known.empty() ? "" : ", ") + n;
+    throw ConfigError("unknown scenario '" + name + "' (known: " + known + ")");
+  }
+  return it->second(seed);
+}
+
+}  // namespace monotag::synth
