@@ -44,5 +44,5 @@ if(MONOTAG_BUILD_TESTS)
 endif()
 
 if(MONOTAG_BUILD_BENCHMARKS)
-  #add_subdirectory(benchmarks)
+  add_subdirectory(benchmarks)
 endif()

@@ -21,3 +21,11 @@ monotag_add_test(core_test
 monotag_add_test(frontend_test
   SOURCES frontend/calibration_io_test.cc frontend/recording_test.cc
   LIBS monotag::frontend opencv_core opencv_imgcodecs)
+
+monotag_add_test(synth_test
+  SOURCES synth/scene_test.cc synth/renderer_exactness_test.cc
+  LIBS monotag::synth monotag::frontend opencv_core opencv_aruco)
+
+monotag_add_test(eval_test
+  SOURCES eval/evaluate_test.cc
+  LIBS monotag::eval)

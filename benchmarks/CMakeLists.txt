@@ -1,0 +1,11 @@
+# Benchmarks: accuracy and speed measurements written to benchmarks/RESULTS.md.
+# They are built with the project but never run by ctest.
+add_executable(opencv_corner_accuracy opencv_corner_accuracy.cc)
+target_link_libraries(opencv_corner_accuracy PRIVATE
+  monotag::synth monotag::frontend opencv_core opencv_aruco monotag_warnings)
+
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(render_benchmark render_benchmark.cc)
+  target_link_libraries(render_benchmark PRIVATE monotag::synth benchmark::benchmark monotag_warnings)
+endif()

@@ -1,0 +1,141 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/eval/evaluate.h"
+
+namespace monotag::eval {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// 8 poses per revolution on a 1 m circle at 10 Hz: alternate offsets cancel in alignment.
+Trajectory CircleReference(int n) {
+  Trajectory reference;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * kPi * i / 8.0;
+    reference.push_back({i * 100'000'000LL, Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ())),
+                                                    Eigen::Vector3d(std::cos(a), std::sin(a), 0.0))});
+  }
+  return reference;
+}
+
+EstimatedPose Pose(int frame, const StampedPose& ref, const std::string& map, const Rigid3d& world_from_camera) {
+  EstimatedPose pose;
+  pose.frame = frame;
+  pose.timestamp_ns = ref.timestamp_ns;
+  pose.map_id = map;
+  pose.world_from_camera = world_from_camera;
+  return pose;
+}
+
+TEST(Evaluate, RigidlyTransformedEstimateHasZeroError) {
+  const Trajectory reference = CircleReference(40);
+  const Rigid3d est_from_ref(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized())),
+                             Eigen::Vector3d(3, -1, 2));
+  Estimate estimate;
+  estimate.total_frames = 40;
+  for (int i = 0; i < 40; ++i) estimate.poses.push_back(Pose(i, reference[i], "map_0", est_from_ref * reference[i].world_from_body));
+  const EvalReport report = Evaluate(estimate, reference, {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  const MapReport& m = report.maps[0];
+  EXPECT_EQ(m.align, "se3");
+  EXPECT_LT(m.ate_rmse_m, 1e-9);
+  EXPECT_LT(m.rot_rmse_deg, 1e-6);
+  EXPECT_LT(m.rpe_1s_trans_mm, 1e-6);
+  EXPECT_EQ(m.rpe_pairs, 30);  // pairs (i, i+10) for i = 0..29
+  EXPECT_NEAR(m.sim3_scale, 1.0, 1e-9);
+  EXPECT_DOUBLE_EQ(m.coverage, 1.0);
+}
+
+TEST(Evaluate, TwoMapsWithGapsHandComputed) {
+  const Trajectory reference = CircleReference(64);
+  Estimate estimate;
+  estimate.total_frames = 64;
+  // map_a: frames 0..31, exact but with alternating +-2 cm height errors -> ATE 0.02 exactly.
+  for (int i = 0; i < 32; ++i) {
+    Rigid3d pose = reference[i].world_from_body;
+    pose.translation.z() += (i % 2 == 0 ? 0.02 : -0.02);
+    estimate.poses.push_back(Pose(i, reference[i], "map_a", pose));
+  }
+  // frames 32..39 are missing; map_b: frames 40..55 as an arbitrary-scale copy (scale 3)
+  // with frame 47 missing (an interruption for RPE).
+  const Sim3d est_from_ref(3.0, Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())), Eigen::Vector3d(1, 1, 1));
+  for (int i = 40; i < 56; ++i) {
+    if (i == 47) continue;
+    EstimatedPose pose = Pose(i, reference[i], "map_b", est_from_ref.TransformPose(reference[i].world_from_body));
+    pose.metric = false;
+    estimate.poses.push_back(pose);
+  }
+  const EvalReport report = Evaluate(estimate, reference, {});
+  ASSERT_EQ(report.maps.size(), 2u);
+  EXPECT_EQ(report.total_frames, 64);
+  EXPECT_EQ(report.valid_frames, 47);
+
+  const MapReport& a = report.maps[0];  // primary: more frames
+  EXPECT_EQ(a.map_id, "map_a");
+  EXPECT_EQ(a.frames, 32);
+  EXPECT_DOUBLE_EQ(a.coverage, 0.5);
+  EXPECT_NEAR(a.ate_rmse_m, 0.02, 1e-9);
+  EXPECT_NEAR(a.ate_median_m, 0.02, 1e-9);
+  EXPECT_NEAR(a.ate_max_m, 0.02, 1e-9);
+  // Over 1 s (10 frames, even offset) the relative height error is 0: both ends share the sign.
+  EXPECT_EQ(a.rpe_pairs, 22);
+  EXPECT_NEAR(a.rpe_1s_trans_mm, 0.0, 1e-6);
+
+  const MapReport& b = report.maps[1];
+  EXPECT_EQ(b.map_id, "map_b");
+  EXPECT_EQ(b.align, "sim3");
+  EXPECT_EQ(b.frames, 15);
+  EXPECT_NEAR(b.sim3_scale, 1.0 / 3.0, 1e-9);
+  EXPECT_LT(b.ate_rmse_m, 1e-9);
+  // Intervals 40..46 (7 frames) and 48..55 (8 frames) are both shorter than 1 s + 1 frame.
+  EXPECT_EQ(b.rpe_pairs, 0);
+  const nlohmann::json json = ReportToJson(report);
+  EXPECT_EQ(json["num_maps"], 2);
+  EXPECT_EQ(json["primary"]["map_id"], "map_a");
+  EXPECT_TRUE(json["primary"].contains("rpe_1s_rot_deg"));
+}
+
+TEST(Evaluate, ReadsFramesJsonlWithInvalidRecords) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "monotag_eval_out").string();
+  PrepareOutputDirectory(dir, true);
+  const Trajectory reference = CircleReference(10);
+  std::string lines;
+  for (int i = 0; i < 10; ++i) {
+    nlohmann::json record = {{"schema", "monotag.frame/1"}, {"frame", i}, {"timestamp_s", i * 0.1}};
+    if (i < 3) {
+      record["camera"] = {{"valid", false}, {"world_from_camera", nullptr}};
+    } else {
+      record["camera"] = {{"valid", true}, {"map_id", "map_0"}, {"metric_state", "metric"},
+                          {"world_from_camera", PoseToJson(reference[i].world_from_body)}};
+    }
+    lines += record.dump() + "\n";
+  }
+  WriteFileAtomically(dir + "/frames.jsonl", lines);
+  const Estimate estimate = ReadEstimate(dir);
+  EXPECT_EQ(estimate.total_frames, 10);
+  ASSERT_EQ(estimate.poses.size(), 7u);
+  EXPECT_EQ(estimate.poses[0].frame, 3);
+  const EvalReport report = Evaluate(estimate, reference, {});
+  EXPECT_NEAR(report.maps[0].coverage, 0.7, 1e-12);
+  EXPECT_LT(report.maps[0].ate_rmse_m, 1e-9);
+
+  WriteFileAtomically(dir + "/frames.jsonl", lines + "{not json\n");
+  EXPECT_THROW(ReadEstimate(dir), IoError);
+}
+
+TEST(Evaluate, NothingAssociatedIsAnError) {
+  const Trajectory reference = CircleReference(5);
+  Estimate estimate;
+  estimate.poses.push_back(Pose(0, {99'000'000'000LL, Rigid3d()}, "m", Rigid3d()));
+  EXPECT_THROW(Evaluate(estimate, reference, {}), RunError);
+}
+
+}  // namespace
+}  // namespace monotag::eval
