@@ -33,6 +33,7 @@ target_compile_options(monotag_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 add_subdirectory(core)
 add_subdirectory(frontend)
+add_subdirectory(plugins)
 add_subdirectory(benchmarks/eval)
 add_subdirectory(tools/synth)
 add_subdirectory(tools/cli)

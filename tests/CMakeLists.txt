@@ -29,3 +29,11 @@ monotag_add_test(synth_test
 monotag_add_test(eval_test
   SOURCES eval/evaluate_test.cc
   LIBS monotag::eval)
+
+monotag_add_test(plugins_test
+  SOURCES plugins/corner_contract_test.cc
+  LIBS monotag::plugins monotag::synth monotag::frontend opencv_core opencv_calib3d)
+target_compile_definitions(plugins_test PRIVATE
+  MONOTAG_EXAMPLE_PLUGIN="$<TARGET_FILE:monotag_example_detector>"
+  MONOTAG_WRONG_ABI_PLUGIN="$<TARGET_FILE:monotag_wrong_abi_detector>")
+add_dependencies(plugins_test monotag_example_detector monotag_wrong_abi_detector)

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "monotag/core/errors.h"
+#include "monotag/core/json_fields.h"
 #include "monotag/core/json_geometry.h"
 
 namespace monotag::synth {
@@ -11,39 +12,7 @@ namespace {
 
 using nlohmann::json;
 
-// Reads the fields of one JSON object, remembering which were used; Finish() rejects the
-// rest so that a misspelt key is an error, not a silent default.
-class Fields {
- public:
-  Fields(const json& object, std::string path) : object_(object), path_(std::move(path)) {
-    if (!object_.is_object()) throw ConfigError(path_ + ": expected an object");
-  }
-  template <typename T>
-  void Get(const char* key, T* value) {
-    used_.insert(key);
-    if (!object_.contains(key)) return;
-    try {
-      *value = object_.at(key).get<T>();
-    } catch (const json::exception& error) {
-      throw ConfigError(path_ + "." + key + ": " + error.what());
-    }
-  }
-  const json* Child(const char* key) {
-    used_.insert(key);
-    return object_.contains(key) ? &object_.at(key) : nullptr;
-  }
-  std::string Path(const std::string& key) const { return path_ + "." + key; }
-  void Finish() const {
-    for (const auto& item : object_.items()) {
-      if (!used_.count(item.key())) throw ConfigError(path_ + ": unknown key '" + item.key() + "'");
-    }
-  }
-
- private:
-  const json& object_;
-  std::string path_;
-  std::set<std::string> used_;
-};
+using Fields = JsonFields;
 
 json VectorJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 

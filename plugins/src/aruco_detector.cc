@@ -1,0 +1,137 @@
+// The `aruco` plugin: OpenCV 4.6 contrib aruco, any predefined dictionary.
+#include <opencv2/aruco.hpp>
+
+#include <algorithm>
+
+#include "builtin_detectors.h"
+#include "monotag/core/json_fields.h"
+#include "monotag/frontend/corner_refinement.h"
+#include "monotag/frontend/marker_dictionary.h"
+
+namespace monotag {
+namespace {
+
+struct ArucoOptions {
+  std::string dictionary = "DICT_4X4_50";
+  // none | subpix | contour | apriltag (OpenCV's modes) | edge_fit (none + our edge-line fit)
+  std::string corner_refinement = "edge_fit";
+  bool fast = false;  // OpenCV's ArUco3 detection mode
+  double perspective_remove_pixel_per_cell = 8;  // 4 by default in OpenCV: misses 20-45 px markers
+  double perspective_remove_ignored_margin_per_cell = 0.25;
+  int adaptive_thresh_win_size_min = 3;
+  int adaptive_thresh_win_size_max = 23;
+  int adaptive_thresh_win_size_step = 10;
+  double min_marker_perimeter_rate = 0.03;
+  double error_correction_rate = 0.6;
+  double min_side_length_canonical_img = 32;  // fast mode
+  double min_marker_length_ratio_original_img = 0.0;  // fast mode
+
+  nlohmann::json ToJson() const {
+    return {{"dictionary", dictionary},
+            {"corner_refinement", corner_refinement},
+            {"fast", fast},
+            {"perspective_remove_pixel_per_cell", perspective_remove_pixel_per_cell},
+            {"perspective_remove_ignored_margin_per_cell", perspective_remove_ignored_margin_per_cell},
+            {"adaptive_thresh_win_size_min", adaptive_thresh_win_size_min},
+            {"adaptive_thresh_win_size_max", adaptive_thresh_win_size_max},
+            {"adaptive_thresh_win_size_step", adaptive_thresh_win_size_step},
+            {"min_marker_perimeter_rate", min_marker_perimeter_rate},
+            {"error_correction_rate", error_correction_rate},
+            {"min_side_length_canonical_img", min_side_length_canonical_img},
+            {"min_marker_length_ratio_original_img", min_marker_length_ratio_original_img}};
+  }
+
+  static ArucoOptions FromJson(const nlohmann::json& json) {
+    ArucoOptions o;
+    JsonFields f(json, "aruco");
+    f.Get("dictionary", &o.dictionary);
+    f.Get("corner_refinement", &o.corner_refinement);
+    f.Get("fast", &o.fast);
+    f.Get("perspective_remove_pixel_per_cell", &o.perspective_remove_pixel_per_cell);
+    f.Get("perspective_remove_ignored_margin_per_cell", &o.perspective_remove_ignored_margin_per_cell);
+    f.Get("adaptive_thresh_win_size_min", &o.adaptive_thresh_win_size_min);
+    f.Get("adaptive_thresh_win_size_max", &o.adaptive_thresh_win_size_max);
+    f.Get("adaptive_thresh_win_size_step", &o.adaptive_thresh_win_size_step);
+    f.Get("min_marker_perimeter_rate", &o.min_marker_perimeter_rate);
+    f.Get("error_correction_rate", &o.error_correction_rate);
+    f.Get("min_side_length_canonical_img", &o.min_side_length_canonical_img);
+    f.Get("min_marker_length_ratio_original_img", &o.min_marker_length_ratio_original_img);
+    f.Finish();
+    if (!OpenCvDictionaryId(o.dictionary)) MarkerDictionarySize(o.dictionary);  // throws, listing names
+    static const char* kModes[] = {"none", "subpix", "contour", "apriltag", "edge_fit"};
+    if (std::find(std::begin(kModes), std::end(kModes), o.corner_refinement) == std::end(kModes))
+      throw ConfigError("aruco.corner_refinement: '" + o.corner_refinement +
+                        "' is not one of none, subpix, contour, apriltag, edge_fit");
+    if (o.adaptive_thresh_win_size_min < 3 || o.adaptive_thresh_win_size_max < o.adaptive_thresh_win_size_min)
+      throw ConfigError("aruco.adaptive_thresh_win_size_min/max: need 3 <= min <= max");
+    if (!(o.perspective_remove_pixel_per_cell >= 1))
+      throw ConfigError("aruco.perspective_remove_pixel_per_cell must be >= 1");
+    return o;
+  }
+};
+
+class ArucoDetector : public MarkerDetector {
+ public:
+  explicit ArucoDetector(const ArucoOptions& options)
+      : options_(options),
+        dictionary_(cv::aruco::getPredefinedDictionary(*OpenCvDictionaryId(options.dictionary))),
+        params_(cv::aruco::DetectorParameters::create()) {
+    params_->perspectiveRemovePixelPerCell = static_cast<int>(options.perspective_remove_pixel_per_cell);
+    params_->perspectiveRemoveIgnoredMarginPerCell = options.perspective_remove_ignored_margin_per_cell;
+    params_->adaptiveThreshWinSizeMin = options.adaptive_thresh_win_size_min;
+    params_->adaptiveThreshWinSizeMax = options.adaptive_thresh_win_size_max;
+    params_->adaptiveThreshWinSizeStep = options.adaptive_thresh_win_size_step;
+    params_->minMarkerPerimeterRate = options.min_marker_perimeter_rate;
+    params_->errorCorrectionRate = options.error_correction_rate;
+    params_->useAruco3Detection = options.fast;
+    params_->minSideLengthCanonicalImg = static_cast<int>(options.min_side_length_canonical_img);
+    params_->minMarkerLengthRatioOriginalImg = static_cast<float>(options.min_marker_length_ratio_original_img);
+    const std::string& mode = options.corner_refinement;
+    params_->cornerRefinementMethod = mode == "subpix"     ? cv::aruco::CORNER_REFINE_SUBPIX
+                                      : mode == "contour"  ? cv::aruco::CORNER_REFINE_CONTOUR
+                                      : mode == "apriltag" ? cv::aruco::CORNER_REFINE_APRILTAG
+                                                           : cv::aruco::CORNER_REFINE_NONE;
+  }
+
+  std::vector<MarkerDetection> Detect(const Image& gray) override {
+    MONOTAG_CHECK(gray.channels == 1, "aruco plugin needs a gray image");
+    const cv::Mat mat(gray.height, gray.width, CV_8UC1, const_cast<uint8_t*>(gray.pixels.data()));
+    std::vector<std::vector<cv::Point2f>> corners;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(mat, dictionary_, corners, ids, params_);
+    // OpenCV's AprilTag refinement keeps AprilTag's +0.5 px pixel convention (measured
+    // +0.42/+0.43 px on exact renders, benchmarks/RESULTS.md): convert to pixel centres.
+    const double offset = options_.corner_refinement == "apriltag" ? -0.5 : 0.0;
+    std::vector<MarkerDetection> detections;
+    for (size_t i = 0; i < ids.size(); ++i) {
+      MarkerDetection d;
+      d.id = ids[i];
+      for (int k = 0; k < 4; ++k) d.corners_px[k] = Eigen::Vector2d(corners[i][k].x + offset, corners[i][k].y + offset);
+      if (options_.corner_refinement == "edge_fit") {
+        EdgeFitOptions fit;
+        fit.cells = dictionary_->markerSize + 2;
+        RefineCornersByEdgeFit(gray, &d.corners_px, fit);
+      }
+      detections.push_back(d);
+    }
+    SortDetections(&detections);
+    return detections;
+  }
+
+  std::string name() const override { return "aruco"; }
+  std::string dictionary() const override { return options_.dictionary; }
+  nlohmann::json config() const override { return options_.ToJson(); }
+
+ private:
+  ArucoOptions options_;
+  cv::Ptr<cv::aruco::Dictionary> dictionary_;
+  cv::Ptr<cv::aruco::DetectorParameters> params_;
+};
+
+}  // namespace
+
+std::unique_ptr<MarkerDetector> CreateArucoDetector(const nlohmann::json& config) {
+  return std::make_unique<ArucoDetector>(ArucoOptions::FromJson(config.is_null() ? nlohmann::json::object() : config));
+}
+
+}  // namespace monotag

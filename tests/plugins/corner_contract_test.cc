@@ -1,0 +1,84 @@
+// Every detector plugin returns the same canonical corners: ArUco order, OpenCV pixel
+// convention. Checked against the renderer's exact ground truth on tag36h11 markers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "monotag/plugins/detector_registry.h"
+#include "monotag/synth/renderer.h"
+#include "monotag/synth/scenarios.h"
+
+namespace monotag {
+namespace {
+
+struct ContractStats {
+  std::vector<double> aruco_vs_truth, apriltag_vs_truth, aruco_vs_apriltag;
+  int truth_markers = 0, aruco_found = 0, apriltag_found = 0, id_mismatches = 0;
+};
+
+double Rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return v.empty() ? 1e9 : std::sqrt(s / v.size());
+}
+
+TEST(CornerContract, ArucoAndAprilTagAgreeWithTruthAndEachOther) {
+  synth::Scene scene = synth::MakeScenario("marker_sizes", 1);
+  scene.dictionary = "DICT_APRILTAG_36h11";
+  const synth::Renderer renderer(scene, 2);
+  auto aruco = CreateMarkerDetector("aruco", {{"dictionary", "DICT_APRILTAG_36h11"}});
+  auto apriltag = CreateMarkerDetector("apriltag", {{"family", "tag36h11"}});
+  EXPECT_EQ(aruco->dictionary(), apriltag->dictionary());
+
+  ContractStats stats;
+  for (int frame = 0; frame < scene.frames; frame += 6) {
+    const Image image = renderer.Render(frame);
+    const Rigid3d camera_from_world = renderer.Truth(frame).world_from_camera.Inverse();
+    std::map<int, std::array<Eigen::Vector2d, 4>> truth;
+    for (const auto& m : renderer.Markers(frame)) {
+      std::array<Eigen::Vector2d, 4> corners;
+      bool ok = true;
+      double min_side = 1e9;
+      for (int k = 0; k < 4 && ok; ++k) {
+        const auto p = renderer.camera().Project(camera_from_world * m.corners_world_m[k]);
+        ok = p && renderer.camera().IsInImage(*p, 8.0);
+        if (ok) corners[k] = *p;
+      }
+      if (!ok) continue;
+      for (int k = 0; k < 4; ++k) min_side = std::min(min_side, (corners[k] - corners[(k + 1) % 4]).norm());
+      if (min_side >= 30.0) truth[m.id] = corners;  // 8 cells: >= ~4 px per cell
+    }
+    const auto by_id = [](const std::vector<MarkerDetection>& detections) {
+      std::map<int, std::array<Eigen::Vector2d, 4>> out;
+      for (const auto& d : detections) out[d.id] = d.corners_px;
+      return out;
+    };
+    const auto a = by_id(aruco->Detect(image));
+    const auto b = by_id(apriltag->Detect(image));
+    for (const auto& [id, gt] : truth) {
+      ++stats.truth_markers;
+      const bool in_a = a.count(id), in_b = b.count(id);
+      stats.aruco_found += in_a;
+      stats.apriltag_found += in_b;
+      if (in_a != in_b) ++stats.id_mismatches;
+      for (int k = 0; k < 4; ++k) {
+        if (in_a) stats.aruco_vs_truth.push_back((a.at(id)[k] - gt[k]).norm());
+        if (in_b) stats.apriltag_vs_truth.push_back((b.at(id)[k] - gt[k]).norm());
+        if (in_a && in_b) stats.aruco_vs_apriltag.push_back((a.at(id)[k] - b.at(id)[k]).norm());
+      }
+    }
+  }
+  std::printf("truth %d, aruco %d, apriltag %d; RMS px: aruco-truth %.4f, apriltag-truth %.4f, aruco-apriltag %.4f\n",
+              stats.truth_markers, stats.aruco_found, stats.apriltag_found, Rms(stats.aruco_vs_truth),
+              Rms(stats.apriltag_vs_truth), Rms(stats.aruco_vs_apriltag));
+  ASSERT_GE(stats.truth_markers, 10);
+  EXPECT_EQ(stats.id_mismatches, 0);
+  EXPECT_GE(stats.aruco_found, 0.95 * stats.truth_markers);
+  EXPECT_LE(Rms(stats.aruco_vs_truth), 0.1);
+  EXPECT_LE(Rms(stats.apriltag_vs_truth), 0.1);
+  EXPECT_LE(Rms(stats.aruco_vs_apriltag), 0.1);
+}
+
+}  // namespace
+}  // namespace monotag
