@@ -31,7 +31,7 @@ monotag_add_test(eval_test
   LIBS monotag::eval)
 
 monotag_add_test(plugins_test
-  SOURCES plugins/corner_contract_test.cc
+  SOURCES plugins/corner_contract_test.cc plugins/real_data_test.cc
   LIBS monotag::plugins monotag::synth monotag::frontend opencv_core opencv_calib3d)
 target_compile_definitions(plugins_test PRIVATE
   MONOTAG_EXAMPLE_PLUGIN="$<TARGET_FILE:monotag_example_detector>"

@@ -70,9 +70,12 @@ bool RefineCornersByEdgeFit(const Image& gray, std::array<Eigen::Vector2d, 4>* c
       if ((a - centre).dot(normal) < 0) normal = -normal;  // outwards, towards the light side
       const int samples = std::clamp(static_cast<int>(length / 1.5), 6, 60);
       std::vector<Eigen::Vector2d> points;
+      // Stay clear of the corners, where the neighbouring edge bends the profile, but come
+      // close to them: under lens distortion edges curve, and extrapolating a line fitted
+      // to the middle of an edge misses the corner.
+      const double s_min = std::clamp((reach + 1.5) / length, 0.05, 0.2);
       for (int i = 0; i < samples; ++i) {
-        // Stay clear of the corners, where the neighbouring edge bends the profile.
-        const double s = 0.15 + 0.7 * i / (samples - 1);
+        const double s = s_min + (1.0 - 2.0 * s_min) * i / (samples - 1);
         const Eigen::Vector2d p = a + s * (b - a);
         auto level_at = [&](double from, double to) {
           double sum = 0.0;
