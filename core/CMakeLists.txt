@@ -5,6 +5,7 @@ add_library(monotag_core
   src/errors.cc
   src/file_io.cc
   src/json_geometry.cc
+  src/json_overrides.cc
   src/logging.cc
   src/rigid3.cc
   src/sim3.cc

@@ -256,8 +256,8 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path,
   if (!fs::exists(path, ec)) throw IoError("input '" + path + "' does not exist");
   if (fs::is_regular_file(path, ec)) {
     if (IsImageFile(path)) {
-      return std::make_unique<ImageListSource>(std::vector<std::string>{path},
-                                               MakeClock(options, "", path, 1.0), options.grayscale,
+      // A single image has no timing to speak of: timestamp 0, no warning.
+      return std::make_unique<ImageListSource>(std::vector<std::string>{path}, Clock({}, "", 1.0), options.grayscale,
                                                "image '" + path + "'");
     }
     return std::make_unique<VideoSource>(path, options);

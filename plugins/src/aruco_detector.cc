@@ -23,7 +23,7 @@ struct ArucoOptions {
   int adaptive_thresh_win_size_step = 10;
   double min_marker_perimeter_rate = 0.03;
   double error_correction_rate = 0.6;
-  double min_side_length_canonical_img = 32;  // fast mode
+  double min_side_length_canonical_img = 24;  // fast mode; OpenCV's 32 lost 35 px markers on desk_loop
   double min_marker_length_ratio_original_img = 0.0;  // fast mode
 
   nlohmann::json ToJson() const {

@@ -47,3 +47,24 @@ TEST(FileIo, MissingFileIsAnIoErrorNamingIt) {
 
 }  // namespace
 }  // namespace monotag
+
+#include "monotag/core/json_overrides.h"
+
+namespace monotag {
+namespace {
+
+TEST(JsonOverrides, SetsTypedValuesAlongDottedPaths) {
+  nlohmann::json config = {{"aruco", {{"fast", false}, {"corner_refinement", "edge_fit"}}}};
+  ApplyOverrides(&config, {"aruco.fast=true", "aruco.corner_refinement=none", "apriltag.quad_decimate=1.5",
+                           "tracker.ids=[1,2]"});
+  EXPECT_EQ(config["aruco"]["fast"], true);
+  EXPECT_EQ(config["aruco"]["corner_refinement"], "none");
+  EXPECT_DOUBLE_EQ(config["apriltag"]["quad_decimate"].get<double>(), 1.5);
+  EXPECT_EQ(config["tracker"]["ids"].size(), 2u);
+  EXPECT_THROW(ApplyOverride(&config, "novalue"), ConfigError);
+  EXPECT_THROW(ApplyOverride(&config, "aruco.fast.deeper=1"), ConfigError);
+  EXPECT_THROW(ApplyOverride(&config, "aruco..x=1"), ConfigError);
+}
+
+}  // namespace
+}  // namespace monotag

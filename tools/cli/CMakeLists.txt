@@ -1,12 +1,14 @@
 # The `monotag` command line.
 add_executable(monotag
   main.cc
+  detect_command.cc
+  detection_drawing.cc
   eval_command.cc
   progress.cc
   synth_command.cc
   trajectory_plot.cc
 )
 target_link_libraries(monotag PRIVATE
-  monotag::core monotag::frontend monotag::synth monotag::eval
+  monotag::core monotag::frontend monotag::plugins monotag::synth monotag::eval
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
-  opencv_core opencv_imgproc opencv_imgcodecs monotag_warnings)
+  opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio monotag_warnings)

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "detect_command.h"
 #include "eval_command.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/logging.h"
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   app.add_option("-v,--verbosity", verbosity, "0 warnings, 1 info, 2 debug")->check(CLI::Range(0, 2));
   app.parse_complete_callback([&] { monotag::SetLogVerbosity(verbosity); });
   monotag::cli::AddSynthCommand(&app);
+  monotag::cli::AddDetectCommand(&app);
   monotag::cli::AddEvalCommand(&app);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,104 @@
+#include "detect_command.h"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "detection_drawing.h"
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/json_overrides.h"
+#include "monotag/core/logging.h"
+#include "monotag/frontend/recording.h"
+#include "monotag/plugins/detector_registry.h"
+#include "output_guard.h"
+#include "progress.h"
+
+namespace monotag::cli {
+namespace {
+
+struct DetectArgs {
+  std::string input;
+  std::string detector = "aruco";
+  std::string dictionary;
+  std::vector<std::string> sets;
+  std::string json;
+  std::string annotate;
+  bool force = false;
+};
+
+// The detector's sub-config: its section of the effective config ("aruco", "apriltag",
+// or "plugin" for external ones), with --dictionary and --set applied.
+nlohmann::json DetectorConfig(const DetectArgs& args) {
+  const std::string section = IsExternalPluginPath(args.detector) ? "plugin" : args.detector;
+  nlohmann::json config = {{section, nlohmann::json::object()}};
+  if (!args.dictionary.empty()) {
+    if (section == "aruco") config[section]["dictionary"] = args.dictionary;
+    else if (section == "apriltag") config[section]["family"] = args.dictionary;
+    else throw ConfigError("--dictionary applies to the built-in detectors; set plugin.* for external ones");
+  }
+  ApplyOverrides(&config, args.sets);
+  for (const auto& item : config.items()) {
+    if (item.key() != section)
+      throw ConfigError("--set " + item.key() + ".*: the detector '" + args.detector + "' reads only '" + section + ".*'");
+  }
+  return config[section];
+}
+
+void RunDetect(const DetectArgs& args) {
+  RefuseToOverwrite(args.json, args.force);
+  RefuseToOverwrite(args.annotate, args.force);
+  auto detector = CreateMarkerDetector(args.detector, DetectorConfig(args));
+  Recording recording = OpenRecording(args.input, {});
+  const int64_t count = recording.frames->frame_count();
+  std::unique_ptr<AnnotationWriter> annotations;
+  if (!args.annotate.empty()) annotations = std::make_unique<AnnotationWriter>(args.annotate, count == 1, 30.0);
+
+  nlohmann::json frames = nlohmann::json::array();
+  Progress progress("detect");
+  RecordingFrame frame;
+  int64_t total_detections = 0;
+  while (recording.frames->Next(&frame)) {
+    const std::vector<MarkerDetection> detections = detector->Detect(frame.image);
+    nlohmann::json list = nlohmann::json::array();
+    for (const MarkerDetection& d : detections) {
+      nlohmann::json corners = nlohmann::json::array();
+      for (const auto& c : d.corners_px) corners.push_back({c.x(), c.y()});
+      nlohmann::json entry = {{"id", d.id}, {"corners_px", corners}};
+      if (d.decision_margin >= 0) entry["decision_margin"] = d.decision_margin;
+      if (d.hamming >= 0) entry["hamming"] = d.hamming;
+      list.push_back(entry);
+    }
+    total_detections += static_cast<int64_t>(detections.size());
+    frames.push_back({{"frame", frame.index}, {"timestamp_s", NsToSeconds(frame.timestamp_ns)}, {"detections", list}});
+    if (annotations) annotations->Write(frame.index, frame.image, detections);
+    progress.Update(static_cast<int>(frame.index + 1), static_cast<int>(count));
+  }
+  progress.Finish();
+  const nlohmann::json out = {{"schema", "monotag.detections/1"},
+                              {"input", args.input},
+                              {"detector", detector->name()},
+                              {"dictionary", detector->dictionary()},
+                              {"config", detector->config()},
+                              {"frames", frames}};
+  if (!args.json.empty()) WriteFileAtomically(args.json, out.dump(1) + "\n");
+  Log()->info("detect: {} detections in {} frames ({} '{}')", total_detections, frames.size(), detector->name(),
+              detector->dictionary());
+}
+
+}  // namespace
+
+void AddDetectCommand(CLI::App* app) {
+  auto args = std::make_shared<DetectArgs>();
+  CLI::App* cmd = app->add_subcommand("detect", "Detect markers in an image, image folder, video or recording");
+  cmd->add_option("input", args->input, "Image, image folder, video, EuRoC folder or recording folder")->required();
+  cmd->add_option("--detector", args->detector, "aruco, apriltag or a path to a plugin .so");
+  cmd->add_option("--dictionary", args->dictionary, "Dictionary (DICT_4X4_50, DICT_APRILTAG_36h11, tag36h11, ...)");
+  cmd->add_option("--set", args->sets, "Override a config key: section.key=value (repeatable)");
+  cmd->add_option("--json", args->json, "Write detections as JSON");
+  cmd->add_option("--annotate", args->annotate, "Write annotated frames: FILE.png, FILE.avi or a folder");
+  cmd->add_flag("--force", args->force, "Replace existing outputs");
+  cmd->callback([args] { RunDetect(*args); });
+}
+
+}  // namespace monotag::cli
