@@ -4,6 +4,8 @@ add_library(monotag_frontend
   src/calibration_io.cc
   src/corner_refinement.cc
   src/image_convert.cc
+  src/marker_admission.cc
+  src/marker_config.cc
   src/marker_detector.cc
   src/marker_dictionary.cc
   src/recording.cc
@@ -12,5 +14,5 @@ add_library(monotag::frontend ALIAS monotag_frontend)
 target_include_directories(monotag_frontend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_frontend
   PUBLIC monotag::core nlohmann_json::nlohmann_json
-  PRIVATE opencv_core opencv_aruco opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
+  PRIVATE opencv_core opencv_calib3d opencv_aruco opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
           monotag_warnings)

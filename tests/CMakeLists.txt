@@ -19,8 +19,9 @@ monotag_add_test(core_test
   LIBS monotag::core opencv_core opencv_calib3d)
 
 monotag_add_test(frontend_test
-  SOURCES frontend/calibration_io_test.cc frontend/recording_test.cc
-  LIBS monotag::frontend opencv_core opencv_imgcodecs)
+  SOURCES frontend/calibration_io_test.cc frontend/recording_test.cc frontend/marker_config_test.cc
+          frontend/marker_admission_test.cc
+  LIBS monotag::frontend monotag::plugins monotag::synth opencv_core opencv_imgcodecs)
 
 monotag_add_test(synth_test
   SOURCES synth/scene_test.cc synth/renderer_exactness_test.cc

@@ -1,0 +1,176 @@
+#include "monotag/frontend/marker_config.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/json_fields.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/frontend/marker_dictionary.h"
+
+namespace monotag {
+namespace fs = std::filesystem;
+namespace {
+
+nlohmann::json ParseJsonFile(const std::string& path) {
+  try {
+    return nlohmann::json::parse(ReadTextFile(path));
+  } catch (const nlohmann::json::parse_error& error) {
+    throw ConfigError("'" + path + "' is not valid JSON: " + error.what());
+  }
+}
+
+// [0, 1, "4-7"] -> {0, 1, 4, 5, 6, 7}
+std::vector<int> ParseIds(const nlohmann::json& json, const std::string& where) {
+  if (!json.is_array()) throw ConfigError(where + ": expected an array of ids or \"a-b\" ranges");
+  std::vector<int> ids;
+  for (const auto& item : json) {
+    if (item.is_number_integer()) {
+      ids.push_back(item.get<int>());
+    } else if (item.is_string()) {
+      const std::string text = item.get<std::string>();
+      int first = 0, last = 0;
+      char extra = 0;
+      if (std::sscanf(text.c_str(), "%d-%d%c", &first, &last, &extra) != 2 || last < first)
+        throw ConfigError(where + ": bad id range '" + text + "'");
+      for (int id = first; id <= last; ++id) ids.push_back(id);
+    } else {
+      throw ConfigError(where + ": ids must be integers or \"a-b\" ranges");
+    }
+  }
+  return ids;
+}
+
+RigidMarkerGroup ReadLayout(const std::string& path, const std::string& where) {
+  if (!fs::is_regular_file(path)) throw ConfigError(where + ": layout file '" + path + "' does not exist");
+  const nlohmann::json json = ParseJsonFile(path);
+  RigidMarkerGroup group;
+  JsonFields f(json, "'" + path + "'");
+  std::string schema, dictionary;
+  f.Get("schema", &schema);
+  f.Get("name", &group.name);
+  f.Get("dictionary", &dictionary);
+  const nlohmann::json* markers = f.Child("markers");
+  f.Finish();
+  if (!markers || !markers->is_array() || markers->empty())
+    throw ConfigError("'" + path + "': 'markers' must be a non-empty array");
+  for (size_t i = 0; i < markers->size(); ++i) {
+    const std::string mwhere = "'" + path + "' markers[" + std::to_string(i) + "]";
+    JsonFields mf((*markers)[i], mwhere);
+    LayoutMarker m;
+    mf.Get("id", &m.id);
+    mf.Get("side_m", &m.side_m);
+    const nlohmann::json* pose = mf.Child("body_from_marker");
+    if (!pose) pose = mf.Child("board_from_marker");
+    mf.Child("corners_body_m");  // informative, derived from the pose
+    mf.Finish();
+    if (!pose) throw ConfigError(mwhere + ": needs 'body_from_marker'");
+    m.group_from_marker = PoseFromJson(*pose, mwhere);
+    group.markers.push_back(m);
+  }
+  return group;
+}
+
+}  // namespace
+
+MarkerRole MarkerConfig::RoleOf(int id) const {
+  if (anchor_side_m.count(id)) return MarkerRole::kAnchor;
+  for (const auto& b : boards)
+    for (const auto& m : b.markers)
+      if (m.id == id) return MarkerRole::kBoard;
+  for (const auto& c : constellations)
+    for (const auto& m : c.markers)
+      if (m.id == id) return MarkerRole::kConstellation;
+  return MarkerRole::kUndeclared;
+}
+
+std::optional<double> MarkerConfig::SideOf(int id) const {
+  if (const auto it = anchor_side_m.find(id); it != anchor_side_m.end()) return it->second;
+  for (const auto* groups : {&boards, &constellations})
+    for (const auto& g : *groups)
+      for (const auto& m : g.markers)
+        if (m.id == id) return m.side_m;
+  return std::nullopt;
+}
+
+MarkerConfig ParseMarkerConfig(const nlohmann::json& json, const std::string& base_dir, const std::string& origin) {
+  MarkerConfig config;
+  JsonFields f(json, origin);
+  std::string schema;
+  f.Get("schema", &schema);
+  if (!schema.empty() && schema != "monotag.markers/1")
+    throw ConfigError(origin + ": schema must be 'monotag.markers/1'");
+  f.Get("dictionary", &config.dictionary);
+  const int dictionary_size = MarkerDictionarySize(config.dictionary);  // throws for unknown names
+  const nlohmann::json* anchors = f.Child("anchors");
+  const nlohmann::json* boards = f.Child("boards");
+  const nlohmann::json* constellations = f.Child("constellations");
+  f.Finish();
+
+  std::map<int, std::string> owner;  // id -> entry that declared it
+  auto claim = [&](int id, double side_m, const std::string& where) {
+    if (id < 0 || id >= dictionary_size)
+      throw ConfigError(where + ": id " + std::to_string(id) + " is not in " + config.dictionary + " (0.." +
+                        std::to_string(dictionary_size - 1) + ")");
+    if (!(side_m > 0.0)) throw ConfigError(where + ": side_m must be positive (id " + std::to_string(id) + ")");
+    const auto [it, inserted] = owner.emplace(id, where);
+    if (!inserted) throw ConfigError(where + ": id " + std::to_string(id) + " is already declared by " + it->second);
+  };
+
+  if (anchors) {
+    if (!anchors->is_array()) throw ConfigError(origin + ".anchors: expected an array");
+    for (size_t i = 0; i < anchors->size(); ++i) {
+      const std::string where = origin + ".anchors[" + std::to_string(i) + "]";
+      JsonFields af((*anchors)[i], where);
+      double side_m = 0.0;
+      af.Get("side_m", &side_m);
+      const nlohmann::json* ids = af.Child("ids");
+      af.Finish();
+      if (!ids) throw ConfigError(where + ": needs 'ids'");
+      for (int id : ParseIds(*ids, where + ".ids")) {
+        claim(id, side_m, where);
+        config.anchor_side_m[id] = side_m;
+      }
+    }
+  }
+  auto read_groups = [&](const nlohmann::json* list, const char* name, std::vector<RigidMarkerGroup>* out) {
+    if (!list) return;
+    if (!list->is_array()) throw ConfigError(origin + "." + name + ": expected an array");
+    for (size_t i = 0; i < list->size(); ++i) {
+      const std::string where = origin + "." + name + "[" + std::to_string(i) + "]";
+      JsonFields gf((*list)[i], where);
+      std::string group_name, layout;
+      gf.Get("name", &group_name);
+      gf.Get("layout", &layout);
+      const nlohmann::json* ids = gf.Child("ids");
+      gf.Finish();
+      if (group_name.empty()) throw ConfigError(where + ": needs a 'name'");
+      if (layout.empty()) throw ConfigError(where + ": needs a 'layout' file");
+      const fs::path layout_path = fs::path(layout).is_absolute() ? fs::path(layout) : fs::path(base_dir) / layout;
+      RigidMarkerGroup group = ReadLayout(layout_path.string(), where);
+      group.name = group_name;
+      if (ids) {
+        std::vector<int> declared = ParseIds(*ids, where + ".ids");
+        std::vector<int> in_layout;
+        for (const auto& m : group.markers) in_layout.push_back(m.id);
+        std::sort(declared.begin(), declared.end());
+        std::sort(in_layout.begin(), in_layout.end());
+        if (declared != in_layout) throw ConfigError(where + ": 'ids' differ from the ids of its layout file");
+      }
+      for (const auto& m : group.markers) claim(m.id, m.side_m, where);
+      out->push_back(group);
+    }
+  };
+  read_groups(boards, "boards", &config.boards);
+  read_groups(constellations, "constellations", &config.constellations);
+  return config;
+}
+
+MarkerConfig ReadMarkerConfig(const std::string& path) {
+  const std::string base = fs::path(path).parent_path().string();
+  return ParseMarkerConfig(ParseJsonFile(path), base.empty() ? "." : base, "'" + path + "'");
+}
+
+}  // namespace monotag

@@ -1,0 +1,72 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/frontend/marker_config.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path Dir() {
+  const fs::path dir = fs::temp_directory_path() / "monotag_marker_config";
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Write(const std::string& name, const std::string& content) {
+  const std::string path = (Dir() / name).string();
+  WriteFileAtomically(path, content);
+  return path;
+}
+
+const char* kLayout = R"({"schema":"monotag.constellation/1","name":"left","markers":[
+  {"id":10,"side_m":0.03,"body_from_marker":{"t_m":[0,0,0.02],"q_wxyz":[1,0,0,0]}},
+  {"id":11,"side_m":0.03,"body_from_marker":{"t_m":[0.03,0,0],"q_wxyz":[0.7071068,0,0.7071068,0]}}]})";
+
+std::string ConfigError(const std::string& json) {
+  try {
+    ReadMarkerConfig(Write("markers.json", json));
+  } catch (const monotag::ConfigError& error) {
+    return error.what();
+  }
+  return "no error";
+}
+
+TEST(MarkerConfig, ReadsAnchorsWithRangesAndConstellations) {
+  Write("left.json", kLayout);
+  const MarkerConfig config = ReadMarkerConfig(Write("markers.json", R"({"schema":"monotag.markers/1",
+    "dictionary":"DICT_4X4_50","anchors":[{"ids":[0,"2-4"],"side_m":0.048},{"ids":[7],"side_m":0.1}],
+    "constellations":[{"name":"left","ids":[10,11],"layout":"left.json"}]})"));
+  EXPECT_EQ(config.anchor_side_m.size(), 5u);
+  EXPECT_EQ(config.RoleOf(3), MarkerRole::kAnchor);
+  EXPECT_EQ(config.RoleOf(1), MarkerRole::kUndeclared);
+  EXPECT_EQ(config.RoleOf(11), MarkerRole::kConstellation);
+  EXPECT_DOUBLE_EQ(*config.SideOf(7), 0.1);
+  EXPECT_DOUBLE_EQ(*config.SideOf(10), 0.03);
+  EXPECT_TRUE(config.IsStatic(0));
+  EXPECT_FALSE(config.IsStatic(10));
+  ASSERT_EQ(config.constellations.size(), 1u);
+  EXPECT_NEAR(config.constellations[0].markers[1].group_from_marker.translation.x(), 0.03, 1e-12);
+}
+
+TEST(MarkerConfig, ErrorsNameTheEntry) {
+  Write("left.json", kLayout);
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","anchors":[{"ids":[0,1],"side_m":0.05},{"ids":["1-2"],"side_m":0.05}]})")
+                .find("anchors[1]: id 1 is already declared"),
+            std::string::npos);
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","anchors":[{"ids":[10],"side_m":0.05}],
+      "constellations":[{"name":"left","layout":"left.json"}]})").find("id 10 is already declared"),
+            std::string::npos);
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_5X5_9","anchors":[]})").find("unknown marker dictionary"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"anchors":[{"ids":[0],"side_m":0}]})").find("anchors[0]: side_m must be positive"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"anchors":[{"ids":[50],"side_m":0.05}]})").find("not in DICT_4X4_50"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"constellations":[{"name":"r","layout":"missing.json"}]})").find("does not exist"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"anchors":[{"ids":[0],"side":0.05}]})").find("unknown key 'side'"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"constellations":[{"name":"left","ids":[10],"layout":"left.json"}]})").find("differ"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace monotag
