@@ -38,3 +38,7 @@ target_compile_definitions(plugins_test PRIVATE
   MONOTAG_EXAMPLE_PLUGIN="$<TARGET_FILE:monotag_example_detector>"
   MONOTAG_WRONG_ABI_PLUGIN="$<TARGET_FILE:monotag_wrong_abi_detector>")
 add_dependencies(plugins_test monotag_example_detector monotag_wrong_abi_detector)
+
+monotag_add_test(backend_test
+  SOURCES backend/marker_corner_error_test.cc
+  LIBS monotag::backend Ceres::ceres)

@@ -4,11 +4,14 @@ add_executable(monotag
   detect_command.cc
   detection_drawing.cc
   eval_command.cc
+  frame_record.cc
   progress.cc
+  run_command.cc
+  run_config.cc
   synth_command.cc
   trajectory_plot.cc
 )
 target_link_libraries(monotag PRIVATE
-  monotag::core monotag::frontend monotag::plugins monotag::synth monotag::eval
+  monotag::core monotag::frontend monotag::plugins monotag::tracker monotag::synth monotag::eval
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio monotag_warnings)

@@ -8,6 +8,7 @@
 #include "eval_command.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/logging.h"
+#include "run_command.h"
 #include "synth_command.h"
 
 int main(int argc, char** argv) {
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   monotag::cli::AddSynthCommand(&app);
   monotag::cli::AddDetectCommand(&app);
   monotag::cli::AddEvalCommand(&app);
+  monotag::cli::AddRunCommand(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -1,0 +1,151 @@
+#include "monotag/backend/marker_bundle_adjustment.h"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+#include <limits>
+
+#include "monotag/backend/marker_corner_error.h"
+
+namespace monotag {
+namespace {
+
+// A pose as Ceres parameter blocks at a stable address: quaternion x y z w, translation.
+struct PoseBlock {
+  double q[4];
+  double t[3];
+  explicit PoseBlock(const Rigid3d& pose) {
+    const Eigen::Quaterniond r = pose.rotation.normalized();
+    q[0] = r.x();
+    q[1] = r.y();
+    q[2] = r.z();
+    q[3] = r.w();
+    for (int i = 0; i < 3; ++i) t[i] = pose.translation[i];
+  }
+  Rigid3d ToRigid() const { return Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]), Eigen::Vector3d(t[0], t[1], t[2])); }
+};
+
+std::array<Eigen::Vector3d, 4> Corners(double side_m) {
+  const double h = side_m / 2.0;
+  return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
+}
+
+ceres::CostFunction* MakeCornerCost(const Camera& camera, const Eigen::Vector2d& observed, const Eigen::Vector3d& corner,
+                                    double sigma_px) {
+  const double* params = camera.params().data();
+  switch (camera.model()) {
+    case CameraModelType::kPinhole:
+      return MarkerCornerError<PinholeModel>::Create(observed, corner, params, 0.0, sigma_px);
+    case CameraModelType::kRadTan:
+      return MarkerCornerError<RadTanModel>::Create(observed, corner, params, camera.max_radius2(), sigma_px);
+    case CameraModelType::kFisheye:
+      return MarkerCornerError<FisheyeModel>::Create(observed, corner, params, camera.max_theta(), sigma_px);
+  }
+  return nullptr;
+}
+
+double Rms(const Camera& camera, const std::vector<PoseBlock>& cameras, const std::vector<PoseBlock>& markers,
+           const std::vector<double>& side_m, const std::vector<MarkerCornerObservation>& observations,
+           std::vector<double>* per_observation) {
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& o : observations) {
+    const double rms = MarkerObservationRms(camera, cameras[o.camera].ToRigid(), markers[o.marker].ToRigid(),
+                                            side_m[o.marker], o.corners_px);
+    if (per_observation) per_observation->push_back(rms);
+    if (std::isfinite(rms)) {
+      sum += rms * rms;
+      ++n;
+    }
+  }
+  return n ? std::sqrt(sum / n) : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+double MarkerObservationRms(const Camera& camera, const Rigid3d& camera_from_world, const Rigid3d& world_from_marker,
+                            double side_m, const std::array<Eigen::Vector2d, 4>& corners_px) {
+  const Rigid3d camera_from_marker = camera_from_world * world_from_marker;
+  const auto corners = Corners(side_m);
+  double sum = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const auto pixel = camera.Project(camera_from_marker * corners[k]);
+    if (!pixel) return std::numeric_limits<double>::infinity();
+    sum += (*pixel - corners_px[k]).squaredNorm();
+  }
+  return std::sqrt(sum / 4.0);
+}
+
+MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>* camera_from_world,
+                                      std::vector<Rigid3d>* world_from_marker, const std::vector<double>& side_m,
+                                      const std::vector<bool>& camera_fixed, const std::vector<bool>& marker_fixed,
+                                      const std::vector<MarkerCornerObservation>& observations,
+                                      const MarkerBundleOptions& options) {
+  std::vector<PoseBlock> cameras, markers;
+  cameras.reserve(camera_from_world->size());
+  markers.reserve(world_from_marker->size());
+  for (const Rigid3d& pose : *camera_from_world) cameras.emplace_back(pose);
+  for (const Rigid3d& pose : *world_from_marker) markers.emplace_back(pose);
+
+  MarkerBundleSummary summary;
+  summary.initial_rms_px = Rms(camera, cameras, markers, side_m, observations, nullptr);
+
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::EigenQuaternionManifold quaternion_manifold;
+  std::vector<bool> camera_used(cameras.size(), false), marker_used(markers.size(), false);
+  // Huber in pixels: residuals are in sigma units, so the threshold is huber / sigma.
+  const double huber = options.huber_px / options.sigma_px;
+  for (const MarkerCornerObservation& o : observations) {
+    const auto corners = Corners(side_m[o.marker]);
+    for (int k = 0; k < 4; ++k) {
+      ceres::LossFunction* loss = new ceres::ScaledLoss(new ceres::HuberLoss(huber), o.weight * o.weight,
+                                                        ceres::TAKE_OWNERSHIP);
+      problem.AddResidualBlock(MakeCornerCost(camera, o.corners_px[k], corners[k], options.sigma_px), loss,
+                               cameras[o.camera].q, cameras[o.camera].t, markers[o.marker].q, markers[o.marker].t);
+    }
+    camera_used[o.camera] = true;
+    marker_used[o.marker] = true;
+  }
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    if (!camera_used[i]) continue;
+    problem.SetManifold(cameras[i].q, &quaternion_manifold);
+    if (camera_fixed[i]) {
+      problem.SetParameterBlockConstant(cameras[i].q);
+      problem.SetParameterBlockConstant(cameras[i].t);
+    }
+  }
+  for (size_t i = 0; i < markers.size(); ++i) {
+    if (!marker_used[i]) continue;
+    problem.SetManifold(markers[i].q, &quaternion_manifold);
+    if (marker_fixed[i]) {
+      problem.SetParameterBlockConstant(markers[i].q);
+      problem.SetParameterBlockConstant(markers[i].t);
+    }
+  }
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.num_threads = options.num_threads;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(solver_options, &problem, &ceres_summary);
+
+  summary.usable = ceres_summary.IsSolutionUsable();
+  summary.iterations = static_cast<int>(ceres_summary.iterations.size());
+  summary.brief = ceres_summary.BriefReport();
+  if (summary.usable) {
+    for (size_t i = 0; i < cameras.size(); ++i) (*camera_from_world)[i] = cameras[i].ToRigid();
+    for (size_t i = 0; i < markers.size(); ++i) (*world_from_marker)[i] = markers[i].ToRigid();
+  }
+  std::vector<PoseBlock> final_cameras, final_markers;
+  for (const Rigid3d& pose : *camera_from_world) final_cameras.emplace_back(pose);
+  for (const Rigid3d& pose : *world_from_marker) final_markers.emplace_back(pose);
+  summary.final_rms_px = Rms(camera, final_cameras, final_markers, side_m, observations, &summary.observation_rms_px);
+  return summary;
+}
+
+}  // namespace monotag

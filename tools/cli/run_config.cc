@@ -1,0 +1,120 @@
+#include "run_config.h"
+
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/json_fields.h"
+#include "monotag/core/json_overrides.h"
+#include "monotag/plugins/detector_registry.h"
+
+namespace monotag::cli {
+namespace {
+
+std::string DetectorSection(const std::string& detector) {
+  return IsExternalPluginPath(detector) ? "plugin" : detector;
+}
+
+nlohmann::json AdmissionJson(const AdmissionOptions& a) {
+  return {{"border_margin_px", a.border_margin_px},     {"min_side_px", a.min_side_px},
+          {"min_area_px2", a.min_area_px2},             {"max_incidence_deg", a.max_incidence_deg},
+          {"min_contrast", a.min_contrast},             {"max_corner_rms_px", a.max_corner_rms_px},
+          {"ambiguity_angle_deg", a.ambiguity_angle_deg}, {"ambiguity_centre_m", a.ambiguity_centre_m},
+          {"ambiguity_rms_px", a.ambiguity_rms_px},     {"corner_sigma_px", a.corner_sigma_px}};
+}
+
+void ReadAdmission(const nlohmann::json& json, AdmissionOptions* a) {
+  JsonFields f(json, "admission");
+  f.Get("border_margin_px", &a->border_margin_px);
+  f.Get("min_side_px", &a->min_side_px);
+  f.Get("min_area_px2", &a->min_area_px2);
+  f.Get("max_incidence_deg", &a->max_incidence_deg);
+  f.Get("min_contrast", &a->min_contrast);
+  f.Get("max_corner_rms_px", &a->max_corner_rms_px);
+  f.Get("ambiguity_angle_deg", &a->ambiguity_angle_deg);
+  f.Get("ambiguity_centre_m", &a->ambiguity_centre_m);
+  f.Get("ambiguity_rms_px", &a->ambiguity_rms_px);
+  f.Get("corner_sigma_px", &a->corner_sigma_px);
+  f.Finish();
+  if (!(a->max_corner_rms_px > 0) || !(a->corner_sigma_px > 0) || a->min_side_px < 0 || a->border_margin_px < 0)
+    throw ConfigError("admission: thresholds must be positive");
+}
+
+nlohmann::json ReconstructionJson(const MarkerReconstructionOptions& r) {
+  return {{"min_pair_support", r.min_pair_support}, {"pair_agreement_deg", r.pair_agreement_deg},
+          {"pair_agreement_m", r.pair_agreement_m}, {"inlier_rms_px", r.inlier_rms_px},
+          {"max_frame_rms_px", r.max_frame_rms_px}, {"ba_sigma_px", r.bundle.sigma_px},
+          {"ba_huber_px", r.bundle.huber_px},       {"ba_max_iterations", r.bundle.max_iterations}};
+}
+
+void ReadReconstruction(const nlohmann::json& json, MarkerReconstructionOptions* r) {
+  JsonFields f(json, "marker_map");
+  f.Get("min_pair_support", &r->min_pair_support);
+  f.Get("pair_agreement_deg", &r->pair_agreement_deg);
+  f.Get("pair_agreement_m", &r->pair_agreement_m);
+  f.Get("inlier_rms_px", &r->inlier_rms_px);
+  f.Get("max_frame_rms_px", &r->max_frame_rms_px);
+  f.Get("ba_sigma_px", &r->bundle.sigma_px);
+  f.Get("ba_huber_px", &r->bundle.huber_px);
+  f.Get("ba_max_iterations", &r->bundle.max_iterations);
+  f.Finish();
+  if (r->min_pair_support < 1) throw ConfigError("marker_map.min_pair_support must be >= 1");
+  if (!(r->bundle.sigma_px > 0) || !(r->bundle.huber_px > 0)) throw ConfigError("marker_map: ba_sigma_px and ba_huber_px must be positive");
+}
+
+}  // namespace
+
+RunConfig RunConfig::FromJson(const nlohmann::json& json) {
+  RunConfig config;
+  JsonFields f(json, "config");
+  std::string schema;
+  f.Get("schema", &schema);
+  if (!schema.empty() && schema != "monotag.config/1") throw ConfigError("config.schema must be 'monotag.config/1'");
+  f.Get("mode", &config.mode);
+  f.Get("detector", &config.detector);
+  f.Get("threads", &config.threads);
+  if (const auto* a = f.Child("admission")) ReadAdmission(*a, &config.admission);
+  if (const auto* r = f.Child("marker_map")) ReadReconstruction(*r, &config.reconstruction);
+  // Every detector section may be present (a profile can tune several); the chosen one is used.
+  for (const char* section : {"aruco", "apriltag", "plugin"}) {
+    if (const auto* d = f.Child(section)) {
+      if (!d->is_object()) throw ConfigError(std::string("config.") + section + ": expected an object");
+      if (DetectorSection(config.detector) == section) config.detector_config = *d;
+    }
+  }
+  f.Finish();
+  if (config.mode != "full" && config.mode != "markers" && config.mode != "orb")
+    throw ConfigError("config.mode: '" + config.mode + "' is not one of full, markers, orb");
+  if (config.threads < 1 || config.threads > 64) throw ConfigError("config.threads must be in [1, 64]");
+  config.reconstruction.bundle.num_threads = config.threads;
+  return config;
+}
+
+nlohmann::json RunConfig::ToJson() const {
+  nlohmann::json json = {{"schema", "monotag.config/1"},
+                         {"mode", mode},
+                         {"detector", detector},
+                         {"threads", threads},
+                         {"admission", AdmissionJson(admission)},
+                         {"marker_map", ReconstructionJson(reconstruction)}};
+  // The detector's effective section, its defaults included.
+  json[DetectorSection(detector)] = CreateMarkerDetector(detector, detector_config)->config();
+  return json;
+}
+
+RunConfig LoadRunConfig(const std::string& profile_path, const std::vector<std::string>& sets, const std::string& mode,
+                        const std::string& detector, int threads) {
+  nlohmann::json json = nlohmann::json::object();
+  if (!profile_path.empty()) {
+    try {
+      json = nlohmann::json::parse(ReadTextFile(profile_path));
+    } catch (const nlohmann::json::parse_error& error) {
+      throw ConfigError("config '" + profile_path + "' is not valid JSON: " + error.what());
+    }
+  }
+  if (!mode.empty()) json["mode"] = mode;
+  if (!detector.empty()) json["detector"] = detector;
+  if (threads > 0) json["threads"] = threads;
+  ApplyOverrides(&json, sets);
+  return RunConfig::FromJson(json);
+}
+
+}  // namespace monotag::cli

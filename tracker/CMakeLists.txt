@@ -1,0 +1,10 @@
+# tracker: the only writer of map structure. Today: marker-only reconstruction; the
+# visual SLAM tracker, local mapping, loops and the Atlas land here next.
+add_library(monotag_tracker
+  src/marker_reconstruction.cc
+)
+add_library(monotag::tracker ALIAS monotag_tracker)
+target_include_directories(monotag_tracker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(monotag_tracker
+  PUBLIC monotag::core monotag::frontend monotag::backend
+  PRIVATE monotag_warnings)

@@ -1,0 +1,76 @@
+#pragma once
+// Marker-only metric reconstruction (`monotag run --mode markers`):
+//  1. pairwise marker-from-marker poses from frames where both are admitted and resolved,
+//     each pair's consensus by agreement voting;
+//  2. a spanning tree by support; its connected components are the maps (marker groups
+//     that are never co-visible end up in separate maps);
+//  3. per frame, a joint PnP over the map's admitted markers, RANSAC over markers and their
+//     IPPE branches: the layout resolves branches that one marker alone cannot;
+//  4. a Ceres bundle adjustment over marker and camera poses (sides fixed, root fixed);
+//  5. final per-frame poses; frames without enough evidence stay invalid, with a reason.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "monotag/backend/marker_bundle_adjustment.h"
+#include "monotag/core/camera.h"
+#include "monotag/core/rigid3.h"
+#include "monotag/core/time.h"
+#include "monotag/frontend/marker_admission.h"
+
+namespace monotag {
+
+struct FrameMarkers {
+  int64_t frame = 0;
+  TimestampNs timestamp_ns = 0;
+  std::vector<AdmittedMarker> markers;  // static markers of this frame (accepted or not)
+};
+
+struct MarkerReconstructionOptions {
+  int min_pair_support = 3;        // agreeing co-visible frames to connect two markers
+  double pair_agreement_deg = 3.0;
+  double pair_agreement_m = 0.01;
+  double inlier_rms_px = 3.0;      // a marker agrees with a camera pose within this RMS
+  double max_frame_rms_px = 2.5;   // a published pose explains its markers this well
+  MarkerBundleOptions bundle;
+};
+
+struct ReconstructedMap {
+  std::string map_id;
+  int root_marker = -1;
+  std::map<int, Rigid3d> world_from_marker;
+  std::map<int, double> side_m;
+  std::map<int, int> observations;  // inlier observations per marker
+};
+
+struct FramePoseResult {
+  bool valid = false;
+  int map = -1;
+  Rigid3d world_from_camera;
+  double rms_px = 0.0;                // over the markers used
+  double max_marker_rms_px = 0.0;
+  std::vector<int> marker_ids;        // markers that support the pose
+  std::string reason = "no_markers";  // why invalid, or "ok"
+};
+
+struct ReconstructionEvent {
+  std::string type;
+  int64_t frame = -1;
+  TimestampNs timestamp_ns = 0;
+  std::string map_id;
+  std::string detail;
+};
+
+struct MarkerReconstruction {
+  std::vector<ReconstructedMap> maps;
+  std::vector<FramePoseResult> frames;  // one per input FrameMarkers, same order
+  std::vector<ReconstructionEvent> events;
+  MarkerBundleSummary bundle;
+  int map_revision = 0;
+};
+
+MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vector<FrameMarkers>& frames,
+                                            const MarkerReconstructionOptions& options);
+
+}  // namespace monotag

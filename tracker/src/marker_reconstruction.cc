@@ -1,0 +1,322 @@
+#include "monotag/tracker/marker_reconstruction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <set>
+
+namespace monotag {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+bool Usable(const AdmittedMarker& m) { return m.accepted && m.best() != nullptr; }
+bool Resolved(const AdmittedMarker& m) { return Usable(m) && m.ambiguity == MarkerAmbiguity::kResolved; }
+
+Rigid3d AverageRigid(const std::vector<Rigid3d>& poses) {
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+  const Eigen::Vector4d reference = poses.front().rotation.coeffs();
+  for (const Rigid3d& pose : poses) {
+    translation += pose.translation;
+    Eigen::Vector4d q = pose.rotation.coeffs();
+    if (q.dot(reference) < 0) q = -q;  // q and -q are one rotation
+    q_sum += q;
+  }
+  return Rigid3d(Eigen::Quaterniond(q_sum.normalized()), translation / static_cast<double>(poses.size()));
+}
+
+bool Agree(const Rigid3d& a, const Rigid3d& b, const MarkerReconstructionOptions& options) {
+  return RotationAngleBetween(a.rotation, b.rotation) * kRadToDeg <= options.pair_agreement_deg &&
+         (a.translation - b.translation).norm() <= options.pair_agreement_m;
+}
+
+struct PairEdge {
+  int a, b;  // a < b
+  int support;
+  Rigid3d a_from_b;
+};
+
+class UnionFind {
+ public:
+  int Find(int x) {
+    if (!parent_.count(x)) parent_[x] = x;
+    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+    return x;
+  }
+  bool Union(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a == b) return false;
+    parent_[std::max(a, b)] = std::min(a, b);
+    return true;
+  }
+
+ private:
+  std::map<int, int> parent_;
+};
+
+struct FrameEstimate {
+  FramePoseResult result;
+  std::vector<const AdmittedMarker*> inliers;
+};
+
+// Joint PnP of one frame against one map: RANSAC over markers and their IPPE branches,
+// then a pose-only refinement on the agreeing markers.
+FrameEstimate EstimateInMap(const Camera& camera, const FrameMarkers& frame, const ReconstructedMap& map, int map_index,
+                            const MarkerReconstructionOptions& options) {
+  FrameEstimate estimate;
+  estimate.result.map = map_index;
+  std::vector<const AdmittedMarker*> members;
+  for (const AdmittedMarker& m : frame.markers)
+    if (Usable(m) && map.world_from_marker.count(m.detection.id)) members.push_back(&m);
+  if (members.empty()) return estimate;
+
+  int best_count = 0;
+  double best_sum = 0.0;
+  bool best_from_resolved = false;
+  Rigid3d best_pose;
+  for (const AdmittedMarker* seed : members) {
+    const size_t branches = Resolved(*seed) ? 1 : seed->hypotheses.size();
+    for (size_t h = 0; h < branches; ++h) {
+      const Rigid3d camera_from_world =
+          seed->hypotheses[h].camera_from_marker * map.world_from_marker.at(seed->detection.id).Inverse();
+      int count = 0;
+      double sum = 0.0;
+      for (const AdmittedMarker* m : members) {
+        const double rms = MarkerObservationRms(camera, camera_from_world, map.world_from_marker.at(m->detection.id),
+                                                m->side_m, m->detection.corners_px);
+        if (rms <= options.inlier_rms_px) {
+          ++count;
+          sum += rms;
+        }
+      }
+      if (count > best_count || (count == best_count && count > 0 && sum < best_sum)) {
+        best_count = count;
+        best_sum = sum;
+        best_pose = camera_from_world;
+        best_from_resolved = Resolved(*seed);
+      }
+    }
+  }
+  if (best_count == 0) {
+    estimate.result.reason = "no_consistent_marker";
+    return estimate;
+  }
+  for (const AdmittedMarker* m : members) {
+    if (MarkerObservationRms(camera, best_pose, map.world_from_marker.at(m->detection.id), m->side_m,
+                             m->detection.corners_px) <= options.inlier_rms_px)
+      estimate.inliers.push_back(m);
+  }
+  // One marker alone gives a pose only when its own branch is resolved.
+  if (estimate.inliers.size() == 1 && !best_from_resolved) {
+    estimate.result.reason = "single_unresolved";
+    estimate.inliers.clear();
+    return estimate;
+  }
+
+  std::vector<Rigid3d> cameras = {best_pose};
+  std::vector<Rigid3d> markers;
+  std::vector<double> sides;
+  std::vector<MarkerCornerObservation> observations;
+  for (const AdmittedMarker* m : estimate.inliers) {
+    MarkerCornerObservation o;
+    o.camera = 0;
+    o.marker = static_cast<int>(markers.size());
+    o.corners_px = m->detection.corners_px;
+    observations.push_back(o);
+    markers.push_back(map.world_from_marker.at(m->detection.id));
+    sides.push_back(m->side_m);
+  }
+  MarkerBundleOptions pose_only = options.bundle;
+  pose_only.num_threads = 1;
+  const MarkerBundleSummary summary = SolveMarkerBundle(camera, &cameras, &markers, sides, {false},
+                                                        std::vector<bool>(markers.size(), true), observations, pose_only);
+  FramePoseResult& r = estimate.result;
+  r.world_from_camera = cameras[0].Inverse();
+  r.rms_px = summary.final_rms_px;
+  r.max_marker_rms_px = *std::max_element(summary.observation_rms_px.begin(), summary.observation_rms_px.end());
+  for (const AdmittedMarker* m : estimate.inliers) r.marker_ids.push_back(m->detection.id);
+  if (!summary.usable || !(r.rms_px <= options.max_frame_rms_px)) {
+    r.reason = "pose_rms";
+    return estimate;
+  }
+  r.valid = true;
+  r.reason = "ok";
+  return estimate;
+}
+
+FrameEstimate EstimateFrame(const Camera& camera, const FrameMarkers& frame, const std::vector<ReconstructedMap>& maps,
+                            const MarkerReconstructionOptions& options) {
+  FrameEstimate best;
+  best.result.reason = std::any_of(frame.markers.begin(), frame.markers.end(), Usable) ? "no_consistent_marker"
+                       : frame.markers.empty()                                         ? "no_markers"
+                                                                                       : "no_admitted_marker";
+  for (size_t i = 0; i < maps.size(); ++i) {
+    FrameEstimate candidate = EstimateInMap(camera, frame, maps[i], static_cast<int>(i), options);
+    const bool better = candidate.result.valid
+                            ? (!best.result.valid || candidate.inliers.size() > best.inliers.size())
+                            : (!best.result.valid && candidate.result.reason != "no_consistent_marker" &&
+                               best.result.reason == "no_consistent_marker");
+    if (better) best = std::move(candidate);
+  }
+  return best;
+}
+
+}  // namespace
+
+MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vector<FrameMarkers>& frames,
+                                            const MarkerReconstructionOptions& options) {
+  MarkerReconstruction out;
+
+  // 1. Pairwise samples and per-marker bookkeeping (first sighting, resolved count, side).
+  std::map<std::pair<int, int>, std::vector<Rigid3d>> samples;
+  std::map<int, size_t> first_seen;
+  std::map<int, int> resolved_count;
+  std::map<int, double> side_m;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    std::vector<const AdmittedMarker*> resolved;
+    for (const AdmittedMarker& m : frames[f].markers) {
+      if (!Usable(m)) continue;
+      first_seen.emplace(m.detection.id, f);
+      side_m[m.detection.id] = m.side_m;
+      if (Resolved(m)) {
+        resolved.push_back(&m);
+        ++resolved_count[m.detection.id];
+      }
+    }
+    std::sort(resolved.begin(), resolved.end(),
+              [](const auto* a, const auto* b) { return a->detection.id < b->detection.id; });
+    for (size_t i = 0; i < resolved.size(); ++i) {
+      for (size_t j = i + 1; j < resolved.size(); ++j) {
+        if (resolved[i]->detection.id == resolved[j]->detection.id) continue;
+        samples[{resolved[i]->detection.id, resolved[j]->detection.id}].push_back(
+            resolved[i]->best()->camera_from_marker.Inverse() * resolved[j]->best()->camera_from_marker);
+      }
+    }
+  }
+
+  // 2. Consensus per pair.
+  std::vector<PairEdge> edges;
+  for (const auto& [pair, list] : samples) {
+    size_t best = 0;
+    int best_votes = -1;
+    for (size_t i = 0; i < list.size(); ++i) {
+      int votes = 0;
+      for (const Rigid3d& other : list) votes += Agree(list[i], other, options);
+      if (votes > best_votes) {
+        best_votes = votes;
+        best = i;
+      }
+    }
+    std::vector<Rigid3d> inliers;
+    for (const Rigid3d& s : list)
+      if (Agree(list[best], s, options)) inliers.push_back(s);
+    if (static_cast<int>(inliers.size()) >= options.min_pair_support)
+      edges.push_back({pair.first, pair.second, static_cast<int>(inliers.size()), AverageRigid(inliers)});
+  }
+
+  // 3. Maximum spanning tree by support; components become maps.
+  std::stable_sort(edges.begin(), edges.end(), [](const PairEdge& x, const PairEdge& y) { return x.support > y.support; });
+  UnionFind components;
+  std::map<int, std::vector<std::pair<int, Rigid3d>>> tree;  // marker -> (neighbour, marker_from_neighbour)
+  for (const auto& [id, f] : first_seen) components.Find(id);
+  for (const PairEdge& e : edges) {
+    if (!components.Union(e.a, e.b)) continue;
+    tree[e.a].push_back({e.b, e.a_from_b});
+    tree[e.b].push_back({e.a, e.a_from_b.Inverse()});
+  }
+  std::map<int, std::vector<int>> members;
+  for (const auto& [id, f] : first_seen) members[components.Find(id)].push_back(id);
+  std::vector<std::vector<int>> groups;
+  for (auto& [root, ids] : members) groups.push_back(ids);
+  // Maps are numbered in the order their first marker was first seen.
+  std::sort(groups.begin(), groups.end(), [&](const auto& a, const auto& b) {
+    auto first = [&](const std::vector<int>& ids) {
+      size_t f = SIZE_MAX;
+      for (int id : ids) f = std::min(f, first_seen[id]);
+      return f;
+    };
+    return first(a) < first(b);
+  });
+
+  // 4. Initial layout by walking the tree from the best-observed marker of each group.
+  for (const std::vector<int>& ids : groups) {
+    ReconstructedMap map;
+    map.map_id = "map_" + std::to_string(out.maps.size());
+    map.root_marker = ids.front();
+    for (int id : ids)
+      if (resolved_count[id] > resolved_count[map.root_marker]) map.root_marker = id;
+    std::vector<int> queue = {map.root_marker};
+    map.world_from_marker[map.root_marker] = Rigid3d();
+    for (size_t q = 0; q < queue.size(); ++q) {
+      const int id = queue[q];
+      auto neighbours = tree[id];
+      std::sort(neighbours.begin(), neighbours.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+      for (const auto& [next, id_from_next] : neighbours) {
+        if (map.world_from_marker.count(next)) continue;
+        map.world_from_marker[next] = map.world_from_marker[id] * id_from_next;
+        queue.push_back(next);
+      }
+    }
+    for (int id : ids) map.side_m[id] = side_m[id];
+    const size_t first = first_seen[ids.front()];
+    out.events.push_back({"new_map", frames[first].frame, frames[first].timestamp_ns, map.map_id,
+                          std::to_string(ids.size()) + " markers, root " + std::to_string(map.root_marker)});
+    out.maps.push_back(std::move(map));
+  }
+
+  // 5. Initial camera poses, then one bundle adjustment over all maps (roots fixed).
+  std::vector<FrameEstimate> initial;
+  initial.reserve(frames.size());
+  for (const FrameMarkers& frame : frames) initial.push_back(EstimateFrame(camera, frame, out.maps, options));
+  std::map<int, int> marker_slot;
+  std::vector<Rigid3d> world_from_marker;
+  std::vector<double> sides;
+  std::vector<bool> marker_fixed;
+  for (const ReconstructedMap& map : out.maps) {
+    for (const auto& [id, pose] : map.world_from_marker) {
+      marker_slot[id] = static_cast<int>(world_from_marker.size());
+      world_from_marker.push_back(pose);
+      sides.push_back(map.side_m.at(id));
+      marker_fixed.push_back(id == map.root_marker);
+    }
+  }
+  std::vector<Rigid3d> camera_from_world;
+  std::vector<MarkerCornerObservation> observations;
+  for (const FrameEstimate& e : initial) {
+    if (!e.result.valid) continue;
+    const int slot = static_cast<int>(camera_from_world.size());
+    camera_from_world.push_back(e.result.world_from_camera.Inverse());
+    for (const AdmittedMarker* m : e.inliers) {
+      MarkerCornerObservation o;
+      o.camera = slot;
+      o.marker = marker_slot.at(m->detection.id);
+      o.corners_px = m->detection.corners_px;
+      observations.push_back(o);
+    }
+  }
+  if (!observations.empty()) {
+    out.bundle = SolveMarkerBundle(camera, &camera_from_world, &world_from_marker, sides,
+                                   std::vector<bool>(camera_from_world.size(), false), marker_fixed, observations,
+                                   options.bundle);
+    if (out.bundle.usable) {
+      for (ReconstructedMap& map : out.maps)
+        for (auto& [id, pose] : map.world_from_marker) pose = world_from_marker[marker_slot.at(id)];
+      ++out.map_revision;
+      out.events.push_back({"marker_layout_ba", -1, 0, "", out.bundle.brief});
+    }
+  }
+
+  // 6. Final per-frame poses against the refined layout.
+  for (const FrameMarkers& frame : frames) {
+    FrameEstimate e = EstimateFrame(camera, frame, out.maps, options);
+    if (e.result.valid) {
+      for (int id : e.result.marker_ids) ++out.maps[e.result.map].observations[id];
+    }
+    out.frames.push_back(e.result);
+  }
+  return out;
+}
+
+}  // namespace monotag
