@@ -42,3 +42,9 @@ add_dependencies(plugins_test monotag_example_detector monotag_wrong_abi_detecto
 monotag_add_test(backend_test
   SOURCES backend/marker_corner_error_test.cc
   LIBS monotag::backend Ceres::ceres)
+
+monotag_add_test(e2e_test
+  SOURCES e2e/marker_run_test.cc
+  LIBS monotag::eval monotag::core)
+target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monotag>")
+add_dependencies(e2e_test monotag)

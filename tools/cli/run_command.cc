@@ -81,19 +81,13 @@ void SetAnchorConsistency(const Camera& camera, const FrameMarkers& frame, const
                                                                 : "consistent";
 }
 
-void RunMarkers(const RunArgs& args, const RunConfig& config, StagedDirectory* staged) {
+void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recording, const MarkerConfig& marker_config,
+                StagedDirectory* staged) {
   const auto start = Clock::now();
-  Recording recording = OpenRecording(args.input, {}, args.calib);
-  if (!recording.camera)
-    throw ConfigError("no camera calibration for '" + args.input + "': give --calib FILE (or a recording.json camera)");
-  const std::string markers_path = !args.markers.empty() ? args.markers : recording.markers_path;
-  if (markers_path.empty())
-    throw ConfigError("no marker configuration for '" + args.input + "': give --markers markers.json");
-  const MarkerConfig marker_config = ReadMarkerConfig(markers_path);
   auto detector = CreateMarkerDetector(config.detector, config.detector_config);
   if (detector->dictionary() != marker_config.dictionary)
     throw ConfigError("detector dictionary " + detector->dictionary() + " differs from " + marker_config.dictionary +
-                      " in '" + markers_path + "'");
+                      " of the marker configuration");
   AdmissionOptions admission = config.admission;
   admission.cells = MakeMarkerPattern(marker_config.dictionary, 0).cells;
 
@@ -250,12 +244,24 @@ void RunMarkers(const RunArgs& args, const RunConfig& config, StagedDirectory* s
 }
 
 void RunRun(const RunArgs& args) {
-  const RunConfig config = LoadRunConfig(args.config, args.sets, args.mode, args.detector, args.threads);
+  RunConfig config = LoadRunConfig(args.config, args.sets, args.mode, args.detector, args.threads);
   if (config.mode != "markers")
     throw ConfigError("mode '" + config.mode + "' is not available in this build yet; use --mode markers");
+  Recording recording = OpenRecording(args.input, {}, args.calib);
+  if (!recording.camera)
+    throw ConfigError("no camera calibration for '" + args.input + "': give --calib FILE (or a recording.json camera)");
+  const std::string markers_path = !args.markers.empty() ? args.markers : recording.markers_path;
+  if (markers_path.empty())
+    throw ConfigError("no marker configuration for '" + args.input + "': give --markers markers.json");
+  const MarkerConfig marker_config = ReadMarkerConfig(markers_path);
+  // The built-in detectors read the markers' dictionary unless the config names one.
+  if (config.detector == "aruco" && !config.detector_config.contains("dictionary"))
+    config.detector_config["dictionary"] = marker_config.dictionary;
+  if (config.detector == "apriltag" && !config.detector_config.contains("family"))
+    config.detector_config["family"] = marker_config.dictionary;
   StagedDirectory staged(args.out, args.force);
   WriteFileAtomically(staged.path() + "/effective_config.json", Dump(config.ToJson()));
-  RunMarkers(args, config, &staged);
+  RunMarkers(args, config, std::move(recording), marker_config, &staged);
   staged.Commit();
 }
 

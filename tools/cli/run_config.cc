@@ -84,7 +84,9 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json) {
   if (config.mode != "full" && config.mode != "markers" && config.mode != "orb")
     throw ConfigError("config.mode: '" + config.mode + "' is not one of full, markers, orb");
   if (config.threads < 1 || config.threads > 64) throw ConfigError("config.threads must be in [1, 64]");
-  config.reconstruction.bundle.num_threads = config.threads;
+  // Ceres' multi-threaded Schur elimination sums in a varying order (last-digit differences
+  // between identical runs): the bundle stays single-threaded so outputs are byte-stable.
+  config.reconstruction.bundle.num_threads = 1;
   return config;
 }
 

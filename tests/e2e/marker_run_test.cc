@@ -1,0 +1,112 @@
+// End to end: `monotag synth` then `monotag run --mode markers`, checked against the
+// renderer's ground truth; and the real aruco_single video.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Eigenvalues>
+
+#include "monotag/core/file_io.h"
+#include "monotag/core/trajectory.h"
+#include "monotag/eval/evaluate.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kMonotag = MONOTAG_BINARY;
+const std::string kShared = MONOTAG_SHARED_DATA_DIR;
+
+int Monotag(const std::string& arguments) {
+  const std::string command = kMonotag + " -v 0 " + arguments + " > /dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+fs::path Temp(const std::string& name) { return fs::temp_directory_path() / ("monotag_e2e_" + name); }
+
+nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadTextFile(path.string())); }
+
+TEST(MarkerRun, DeskLoopIsMetricToMillimetresAndDeterministic) {
+  const fs::path rec = Temp("desk_rec"), out = Temp("desk_out"), again = Temp("desk_again");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 90 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + out.string() + " --force"), 0);
+  const eval::EvalReport report =
+      eval::Evaluate(eval::ReadEstimate(out.string()), ReadTumTrajectory((rec / "gt" / "camera.tum").string()), {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  const eval::MapReport& map = report.maps[0];
+  std::printf("desk_loop marker-only: ATE %.2f mm, coverage %.3f, Sim(3) scale %.5f\n", map.ate_rmse_m * 1000,
+              map.coverage, map.sim3_scale);
+  EXPECT_LE(map.ate_rmse_m, 0.005);
+  EXPECT_NEAR(map.sim3_scale, 1.0, 0.005);
+  const nlohmann::json summary = ReadJson(out / "summary.json");
+  EXPECT_EQ(summary["frames"], 90);
+  // Coverage equals the frames with an admitted marker (nothing vetoed here).
+  EXPECT_EQ(summary["valid_frames"], summary["frames_with_admitted_marker"]);
+  EXPECT_EQ(report.total_frames, 90);
+  EXPECT_TRUE(fs::exists(out / "marker_map.json"));
+  EXPECT_TRUE(fs::exists(out / "effective_config.json"));
+  EXPECT_TRUE(fs::exists(out / "maps" / "map_0.tum"));
+
+  // Same input, config and threads: the same bytes.
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + again.string() + " --force"), 0);
+  EXPECT_TRUE(ReadTextFile((out / "frames.jsonl").string()) == ReadTextFile((again / "frames.jsonl").string()));
+  EXPECT_TRUE(ReadTextFile((out / "marker_map.json").string()) == ReadTextFile((again / "marker_map.json").string()));
+
+  // The marker map matches the true layout: the distance between the two markers.
+  const nlohmann::json gt = ReadJson(rec / "gt" / "markers.json");
+  const nlohmann::json markers = ReadJson(out / "marker_map.json")["maps"][0]["markers"];
+  auto centre = [](const nlohmann::json& m) {
+    const auto& t = m["world_from_marker"]["t_m"];
+    return Eigen::Vector3d(t[0], t[1], t[2]);
+  };
+  const double estimated = (centre(markers[0]) - centre(markers[1])).norm();
+  const double truth = (centre(gt["markers"][0]) - centre(gt["markers"][1])).norm();
+  EXPECT_NEAR(estimated, truth, 0.001);
+}
+
+TEST(MarkerRun, RefusesToOverwriteAndExplainsBadInput) {
+  const fs::path rec = Temp("small_rec");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 5 --out " + rec.string() + " --force"), 0);
+  const fs::path out = Temp("overwrite");
+  fs::create_directories(out);
+  WriteFileAtomically((out / "keep.txt").string(), "x");
+  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string()), 3);
+  EXPECT_TRUE(fs::exists(out / "keep.txt"));
+  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_mode").string() + " --mode orb --force"), 2);
+  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_set").string() + " --set aruco.nonsense=1 --force"), 2);
+  EXPECT_EQ(Monotag("run /nonexistent/recording --out " + Temp("missing").string() + " --force"), 3);
+  EXPECT_EQ(Monotag("run"), 2);
+}
+
+TEST(MarkerRun, RealArucoVideoGivesACoplanarSheet) {
+  const std::string dir = kShared + "/aruco_single";
+  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  const fs::path out = Temp("aruco_out");
+  ASSERT_EQ(Monotag("run " + dir + "/video.avi --calib " + dir + "/intrinsics.yml --markers " + MONOTAG_SOURCE_DIR +
+                "/data/aruco_single/markers.json --out " + out.string() + " --force"),
+            0);
+  const nlohmann::json map = ReadJson(out / "marker_map.json")["maps"];
+  ASSERT_EQ(map.size(), 1u);
+  ASSERT_EQ(map[0]["markers"].size(), 6u);
+  std::vector<Eigen::Vector3d> corners;
+  for (const auto& m : map[0]["markers"])
+    for (const auto& c : m["corners_world_m"]) corners.emplace_back(c[0], c[1], c[2]);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& c : corners) mean += c / static_cast<double>(corners.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& c : corners) scatter += (c - mean) * (c - mean).transpose();
+  const double plane_rms = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvalues()(0) / corners.size());
+  const nlohmann::json summary = ReadJson(out / "summary.json");
+  std::printf("aruco_single: %d/%d frames valid, plane RMS %.3f mm, BA RMS %.3f px\n", summary["valid_frames"].get<int>(),
+              summary["frames"].get<int>(), plane_rms * 1000, summary["bundle"]["final_rms_px"].get<double>());
+  EXPECT_LE(plane_rms, 0.002);
+  EXPECT_GE(summary["valid_frames"].get<int>(), 0.95 * summary["frames_with_admitted_marker"].get<int>());
+}
+
+}  // namespace
+}  // namespace monotag
