@@ -9,3 +9,7 @@ if(benchmark_FOUND)
   add_executable(render_benchmark render_benchmark.cc)
   target_link_libraries(render_benchmark PRIVATE monotag::synth benchmark::benchmark monotag_warnings)
 endif()
+
+add_executable(detector_benchmark detector_benchmark.cc)
+target_link_libraries(detector_benchmark PRIVATE
+  monotag::plugins monotag::synth monotag::frontend monotag_warnings)

@@ -12,7 +12,9 @@ mkdir -p "$work"
 scenario="${1:-desk_loop}"
 echo "== rendering '$scenario' into $work/rec"
 "$monotag" synth --scenario "$scenario" --out "$work/rec" --force
-echo "== evaluating the renderer's ground truth against itself (sanity check of the toolchain)"
-"$monotag" eval --est "$work/rec/gt/camera.tum" --ref "$work/rec/gt/camera.tum" \
+echo "== marker-only metric reconstruction (monotag run --mode markers)"
+"$monotag" run "$work/rec" --mode markers --out "$work/out" --force
+echo "== evaluation against the exact ground truth (SE(3), no scale fitted)"
+"$monotag" eval --est "$work/out" --ref "$work/rec/gt/camera.tum" \
   --json "$work/report.json" --plot "$work/plot.png" --force
-echo "== report: $work/report.json, plot: $work/plot.png"
+echo "== outputs: $work/out (frames.jsonl, maps/, marker_map.json, summary.json); report: $work/report.json; plot: $work/plot.png"
