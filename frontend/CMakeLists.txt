@@ -8,6 +8,7 @@ add_library(monotag_frontend
   src/marker_config.cc
   src/marker_detector.cc
   src/marker_dictionary.cc
+  src/marker_observation_json.cc
   src/recording.cc
 )
 add_library(monotag::frontend ALIAS monotag_frontend)

@@ -57,6 +57,15 @@ TEST(MarkerRun, DeskLoopIsMetricToMillimetresAndDeterministic) {
   EXPECT_TRUE(ReadTextFile((out / "frames.jsonl").string()) == ReadTextFile((again / "frames.jsonl").string()));
   EXPECT_TRUE(ReadTextFile((out / "marker_map.json").string()) == ReadTextFile((again / "marker_map.json").string()));
 
+  // A rerun into the same folder reuses every frame's observations and gives the same bytes;
+  // a changed admission setting invalidates the cache.
+  const std::string first = ReadTextFile((out / "frames.jsonl").string());
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + out.string() + " --force"), 0);
+  EXPECT_EQ(ReadJson(out / "summary.json")["observation_cache"]["reused_frames"], 90);
+  EXPECT_TRUE(ReadTextFile((out / "frames.jsonl").string()) == first);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force --set admission.min_contrast=30"), 0);
+  EXPECT_EQ(ReadJson(out / "summary.json")["observation_cache"]["reused_frames"], 0);
+
   // The marker map matches the true layout: the distance between the two markers.
   const nlohmann::json gt = ReadJson(rec / "gt" / "markers.json");
   const nlohmann::json markers = ReadJson(out / "marker_map.json")["maps"][0]["markers"];

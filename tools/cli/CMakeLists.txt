@@ -5,6 +5,7 @@ add_executable(monotag
   detection_drawing.cc
   eval_command.cc
   frame_record.cc
+  observation_cache.cc
   progress.cc
   run_command.cc
   run_config.cc

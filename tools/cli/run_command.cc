@@ -5,11 +5,12 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 
 #include "frame_record.h"
+#include "observation_cache.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
+#include "monotag/core/hash.h"
 #include "monotag/core/json_geometry.h"
 #include "monotag/core/logging.h"
 #include "monotag/core/trajectory.h"
@@ -81,8 +82,25 @@ void SetAnchorConsistency(const Camera& camera, const FrameMarkers& frame, const
                                                                 : "consistent";
 }
 
+// What admission results depend on besides the pixels: detector, admission settings,
+// camera and the declared markers (roles and sides).
+std::string ObservationKey(const RunConfig& config, const Camera& camera, const MarkerConfig& markers) {
+  nlohmann::json json = config.ToJson();
+  nlohmann::json key = {{"detector", json["detector"]}, {"detector_config", json[json["detector"].get<std::string>()]},
+                        {"admission", json["admission"]}, {"camera_model", CameraModelName(camera.model())},
+                        {"camera", camera.params()}, {"size", {camera.width(), camera.height()}},
+                        {"dictionary", markers.dictionary}, {"anchors", nlohmann::json::array()}};
+  for (const auto& [id, side] : markers.anchor_side_m) key["anchors"].push_back({id, side});
+  for (const auto* groups : {&markers.boards, &markers.constellations})
+    for (const auto& g : *groups)
+      for (const auto& m : g.markers) key["anchors"].push_back({m.id, m.side_m, g.name});
+  Fnv1aHash hash;
+  hash.Add(key.dump());
+  return hash.hex();
+}
+
 void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recording, const MarkerConfig& marker_config,
-                StagedDirectory* staged) {
+                const ObservationCache& cache, const std::string& cache_key, StagedDirectory* staged) {
   const auto start = Clock::now();
   auto detector = CreateMarkerDetector(config.detector, config.detector_config);
   if (detector->dictionary() != marker_config.dictionary)
@@ -91,49 +109,60 @@ void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recordin
   AdmissionOptions admission = config.admission;
   admission.cells = MakeMarkerPattern(marker_config.dictionary, 0).cells;
 
-  std::ofstream observations(staged->path() + "/observations.jsonl");
+  ObservationWriter observations(staged->path() + "/observations.jsonl", cache_key);
   std::vector<FrameMarkers> frames;
   std::vector<FrameRecord> records;
   std::optional<Camera> camera;
   MarkerBranchHistory history;
   Progress progress("markers");
   RecordingFrame frame;
+  int cache_hits = 0;
   const int64_t count = recording.frames->frame_count();
   while (recording.frames->Next(&frame)) {
     if (!camera) camera = recording.camera->ScaledTo(frame.image.width, frame.image.height);
+    const std::string image_hash = ImageHash(frame.image);
+    std::vector<AdmittedMarker> admitted;
+    if (const std::vector<AdmittedMarker>* cached = cache.Find(frame.index, image_hash)) {
+      admitted = *cached;
+      ++cache_hits;
+    } else {
+      for (const MarkerDetection& d : detector->Detect(frame.image)) {
+        if (marker_config.RoleOf(d.id) == MarkerRole::kUndeclared) {
+          // Textures decode as valid ids of small dictionaries: only declared ids count.
+          AdmittedMarker m;
+          m.detection = d;
+          m.reason = "undeclared_id";
+          m.ambiguity = MarkerAmbiguity::kAssistOnly;
+          admitted.push_back(m);
+        } else {
+          admitted.push_back(AdmitMarker(d, *marker_config.SideOf(d.id), *camera, frame.image, admission));
+        }
+      }
+    }
+    // Kept as the run goes: an interrupted run leaves its detections in OUT.partial.
+    observations.Append(frame.index, image_hash, admitted);
+
     FrameMarkers markers;
     markers.frame = frame.index;
     markers.timestamp_ns = frame.timestamp_ns;
     FrameRecord record;
     record.frame = frame.index;
     record.timestamp_ns = frame.timestamp_ns;
-    for (const MarkerDetection& d : detector->Detect(frame.image)) {
-      MarkerRecord m;
-      const MarkerRole role = marker_config.RoleOf(d.id);
-      m.role = RoleName(role);
-      if (role == MarkerRole::kUndeclared) {
-        // Textures decode as valid ids of small dictionaries: only declared ids count.
-        m.admission.detection = d;
-        m.admission.reason = "undeclared_id";
-        m.admission.ambiguity = MarkerAmbiguity::kAssistOnly;
-      } else {
-        m.admission = AdmitMarker(d, *marker_config.SideOf(d.id), *camera, frame.image, admission);
-        if (role != MarkerRole::kConstellation) {
-          history.Apply(frame.timestamp_ns, *camera, admission.corner_sigma_px, &m.admission);
-          markers.markers.push_back(m.admission);
-        }
+    for (AdmittedMarker& m : admitted) {
+      const MarkerRole role = marker_config.RoleOf(m.detection.id);
+      if (role == MarkerRole::kAnchor || role == MarkerRole::kBoard) {
+        history.Apply(frame.timestamp_ns, *camera, admission.corner_sigma_px, &m);
+        markers.markers.push_back(m);
       }
-      record.markers.push_back(m);
+      record.markers.push_back({m, RoleName(role)});
     }
-    // Kept as the run goes: an interrupted run leaves its detections in OUT.partial.
-    observations << FrameRecordToJson(record).dump() << "\n";
     frames.push_back(std::move(markers));
     records.push_back(std::move(record));
     progress.Update(static_cast<int>(frame.index + 1), static_cast<int>(count));
   }
   progress.Finish();
-  observations.close();
   if (!camera) throw IoError("recording '" + args.input + "' has no frames");
+  if (cache_hits > 0) Log()->info("run: {} of {} frames reused from the observation cache", cache_hits, records.size());
   const double detection_s = Seconds(start);
 
   const auto reconstruction_start = Clock::now();
@@ -232,6 +261,7 @@ void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recordin
       {"invalid_reasons", invalid_reasons},
       {"maps", summary_maps},
       {"num_maps", result.maps.size()},
+      {"observation_cache", {{"key", cache_key}, {"reused_frames", cache_hits}}},
       {"events", event_counts},
       {"bundle", {{"initial_rms_px", result.bundle.initial_rms_px}, {"final_rms_px", result.bundle.final_rms_px},
                   {"iterations", result.bundle.iterations}}},
@@ -259,9 +289,12 @@ void RunRun(const RunArgs& args) {
     config.detector_config["dictionary"] = marker_config.dictionary;
   if (config.detector == "apriltag" && !config.detector_config.contains("family"))
     config.detector_config["family"] = marker_config.dictionary;
+  // The cache is read before staging replaces OUT.partial, and before --force replaces OUT.
+  const std::string cache_key = ObservationKey(config, *recording.camera, marker_config);
+  const ObservationCache cache(args.out, cache_key);
   StagedDirectory staged(args.out, args.force);
   WriteFileAtomically(staged.path() + "/effective_config.json", Dump(config.ToJson()));
-  RunMarkers(args, config, std::move(recording), marker_config, &staged);
+  RunMarkers(args, config, std::move(recording), marker_config, cache, cache_key, &staged);
   staged.Commit();
 }
 
