@@ -48,3 +48,7 @@ monotag_add_test(e2e_test
   LIBS monotag::eval monotag::core)
 target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monotag>")
 add_dependencies(e2e_test monotag)
+
+monotag_add_test(tracker_test
+  SOURCES tracker/rigid_group_pose_test.cc
+  LIBS monotag::tracker monotag::plugins monotag::synth)

@@ -2,6 +2,7 @@
 # visual SLAM tracker, local mapping, loops and the Atlas land here next.
 add_library(monotag_tracker
   src/marker_reconstruction.cc
+  src/rigid_group_pose.cc
 )
 add_library(monotag::tracker ALIAS monotag_tracker)
 target_include_directories(monotag_tracker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,5 +1,7 @@
 #include "monotag/tracker/marker_reconstruction.h"
 
+#include "monotag/tracker/rigid_group_pose.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -59,90 +61,30 @@ class UnionFind {
 struct FrameEstimate {
   FramePoseResult result;
   std::vector<const AdmittedMarker*> inliers;
+  int map_index = -1;  // the map that produced this estimate, -1 for none
 };
 
-// Joint PnP of one frame against one map: RANSAC over markers and their IPPE branches,
-// then a pose-only refinement on the agreeing markers.
 FrameEstimate EstimateInMap(const Camera& camera, const FrameMarkers& frame, const ReconstructedMap& map, int map_index,
                             const MarkerReconstructionOptions& options) {
+  std::vector<const AdmittedMarker*> markers;
+  for (const AdmittedMarker& m : frame.markers) markers.push_back(&m);
+  GroupPoseOptions group_options;
+  group_options.inlier_rms_px = options.inlier_rms_px;
+  group_options.max_rms_px = options.max_frame_rms_px;
+  const GroupPose pose = EstimateGroupPose(camera, markers, map.world_from_marker, group_options);
   FrameEstimate estimate;
-  estimate.result.map = map_index;
-  std::vector<const AdmittedMarker*> members;
-  for (const AdmittedMarker& m : frame.markers)
-    if (Usable(m) && map.world_from_marker.count(m.detection.id)) members.push_back(&m);
-  if (members.empty()) return estimate;
-
-  int best_count = 0;
-  double best_sum = 0.0;
-  bool best_from_resolved = false;
-  Rigid3d best_pose;
-  for (const AdmittedMarker* seed : members) {
-    const size_t branches = Resolved(*seed) ? 1 : seed->hypotheses.size();
-    for (size_t h = 0; h < branches; ++h) {
-      const Rigid3d camera_from_world =
-          seed->hypotheses[h].camera_from_marker * map.world_from_marker.at(seed->detection.id).Inverse();
-      int count = 0;
-      double sum = 0.0;
-      for (const AdmittedMarker* m : members) {
-        const double rms = MarkerObservationRms(camera, camera_from_world, map.world_from_marker.at(m->detection.id),
-                                                m->side_m, m->detection.corners_px);
-        if (rms <= options.inlier_rms_px) {
-          ++count;
-          sum += rms;
-        }
-      }
-      if (count > best_count || (count == best_count && count > 0 && sum < best_sum)) {
-        best_count = count;
-        best_sum = sum;
-        best_pose = camera_from_world;
-        best_from_resolved = Resolved(*seed);
-      }
-    }
-  }
-  if (best_count == 0) {
-    estimate.result.reason = "no_consistent_marker";
-    return estimate;
-  }
-  for (const AdmittedMarker* m : members) {
-    if (MarkerObservationRms(camera, best_pose, map.world_from_marker.at(m->detection.id), m->side_m,
-                             m->detection.corners_px) <= options.inlier_rms_px)
-      estimate.inliers.push_back(m);
-  }
-  // One marker alone gives a pose only when its own branch is resolved.
-  if (estimate.inliers.size() == 1 && !best_from_resolved) {
-    estimate.result.reason = "single_unresolved";
-    estimate.inliers.clear();
-    return estimate;
-  }
-
-  std::vector<Rigid3d> cameras = {best_pose};
-  std::vector<Rigid3d> markers;
-  std::vector<double> sides;
-  std::vector<MarkerCornerObservation> observations;
-  for (const AdmittedMarker* m : estimate.inliers) {
-    MarkerCornerObservation o;
-    o.camera = 0;
-    o.marker = static_cast<int>(markers.size());
-    o.corners_px = m->detection.corners_px;
-    observations.push_back(o);
-    markers.push_back(map.world_from_marker.at(m->detection.id));
-    sides.push_back(m->side_m);
-  }
-  MarkerBundleOptions pose_only = options.bundle;
-  pose_only.num_threads = 1;
-  const MarkerBundleSummary summary = SolveMarkerBundle(camera, &cameras, &markers, sides, {false},
-                                                        std::vector<bool>(markers.size(), true), observations, pose_only);
+  estimate.map_index = map_index;
   FramePoseResult& r = estimate.result;
-  r.world_from_camera = cameras[0].Inverse();
-  r.rms_px = summary.final_rms_px;
-  r.max_marker_rms_px = *std::max_element(summary.observation_rms_px.begin(), summary.observation_rms_px.end());
-  for (const AdmittedMarker* m : estimate.inliers) r.marker_ids.push_back(m->detection.id);
-  if (!summary.usable || !(r.rms_px <= options.max_frame_rms_px)) {
-    r.reason = "pose_rms";
-    return estimate;
-  }
-  r.valid = true;
-  r.reason = "ok";
+  r.map = map_index;
+  r.valid = pose.valid;
+  r.reason = pose.reason;
+  r.world_from_camera = pose.camera_from_group.Inverse();
+  r.rms_px = pose.rms_px;
+  r.max_marker_rms_px = pose.max_marker_rms_px;
+  r.marker_ids = pose.marker_ids;
+  for (const AdmittedMarker* m : markers)
+    if (m->accepted && std::count(pose.marker_ids.begin(), pose.marker_ids.end(), m->detection.id))
+      estimate.inliers.push_back(m);
   return estimate;
 }
 
@@ -152,12 +94,15 @@ FrameEstimate EstimateFrame(const Camera& camera, const FrameMarkers& frame, con
   best.result.reason = std::any_of(frame.markers.begin(), frame.markers.end(), Usable) ? "no_consistent_marker"
                        : frame.markers.empty()                                         ? "no_markers"
                                                                                        : "no_admitted_marker";
+  if (maps.empty()) return best;
   for (size_t i = 0; i < maps.size(); ++i) {
     FrameEstimate candidate = EstimateInMap(camera, frame, maps[i], static_cast<int>(i), options);
+    // A map whose markers are absent from the frame says nothing; one that had markers but
+    // could not use them explains why the frame is invalid.
+    const bool informative = candidate.result.reason != "no_markers" && candidate.result.reason != "no_admitted_marker";
     const bool better = candidate.result.valid
                             ? (!best.result.valid || candidate.inliers.size() > best.inliers.size())
-                            : (!best.result.valid && candidate.result.reason != "no_consistent_marker" &&
-                               best.result.reason == "no_consistent_marker");
+                            : (!best.result.valid && informative && best.map_index < 0);
     if (better) best = std::move(candidate);
   }
   return best;
