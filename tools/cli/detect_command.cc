@@ -9,6 +9,10 @@
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_overrides.h"
 #include "monotag/core/logging.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/frontend/marker_admission.h"
+#include "monotag/frontend/marker_config.h"
+#include "monotag/frontend/marker_dictionary.h"
 #include "monotag/frontend/recording.h"
 #include "monotag/plugins/detector_registry.h"
 #include "output_guard.h"
@@ -24,6 +28,8 @@ struct DetectArgs {
   std::vector<std::string> sets;
   std::string json;
   std::string annotate;
+  std::string calib;
+  std::string markers;
   bool force = false;
 };
 
@@ -48,8 +54,20 @@ nlohmann::json DetectorConfig(const DetectArgs& args) {
 void RunDetect(const DetectArgs& args) {
   RefuseToOverwrite(args.json, args.force);
   RefuseToOverwrite(args.annotate, args.force);
-  auto detector = CreateMarkerDetector(args.detector, DetectorConfig(args));
-  Recording recording = OpenRecording(args.input, {});
+  Recording recording = OpenRecording(args.input, {}, args.calib);
+  // Admission needs the camera and the declared marker sizes: from the flags, or the
+  // recording folder's own files. Without them detections are reported raw.
+  const std::string markers_path = !args.markers.empty() ? args.markers : recording.markers_path;
+  std::optional<MarkerConfig> marker_config;
+  if (!markers_path.empty() && recording.camera) marker_config = ReadMarkerConfig(markers_path);
+  if (!args.markers.empty() && !recording.camera)
+    throw ConfigError("detect: --markers needs a camera calibration for admission (--calib)");
+  // Without --dictionary, a built-in detector reads the markers' dictionary.
+  DetectArgs effective = args;
+  const std::string markers_dictionary =
+      marker_config ? marker_config->dictionary : (!markers_path.empty() ? ReadMarkerConfig(markers_path).dictionary : "");
+  if (effective.dictionary.empty() && !IsExternalPluginPath(args.detector)) effective.dictionary = markers_dictionary;
+  auto detector = CreateMarkerDetector(args.detector, DetectorConfig(effective));
   const int64_t count = recording.frames->frame_count();
   std::unique_ptr<AnnotationWriter> annotations;
   if (!args.annotate.empty()) annotations = std::make_unique<AnnotationWriter>(args.annotate, count == 1, 30.0);
@@ -58,8 +76,10 @@ void RunDetect(const DetectArgs& args) {
   Progress progress("detect");
   RecordingFrame frame;
   int64_t total_detections = 0;
+  std::optional<Camera> camera;
   while (recording.frames->Next(&frame)) {
     const std::vector<MarkerDetection> detections = detector->Detect(frame.image);
+    if (marker_config && !camera) camera = recording.camera->ScaledTo(frame.image.width, frame.image.height);
     nlohmann::json list = nlohmann::json::array();
     for (const MarkerDetection& d : detections) {
       nlohmann::json corners = nlohmann::json::array();
@@ -67,6 +87,23 @@ void RunDetect(const DetectArgs& args) {
       nlohmann::json entry = {{"id", d.id}, {"corners_px", corners}};
       if (d.decision_margin >= 0) entry["decision_margin"] = d.decision_margin;
       if (d.hamming >= 0) entry["hamming"] = d.hamming;
+      if (marker_config) {
+        const auto side = marker_config->SideOf(d.id);
+        if (!side) {
+          entry["accepted"] = false;
+          entry["reason"] = "undeclared_id";
+        } else {
+          AdmissionOptions options;
+          options.cells = MakeMarkerPattern(marker_config->dictionary, 0).cells;
+          const AdmittedMarker m = AdmitMarker(d, *side, *camera, frame.image, options);
+          entry["accepted"] = m.accepted;
+          entry["reason"] = m.reason;
+          entry["ambiguity"] = MarkerAmbiguityName(m.ambiguity);
+          entry["rms_px"] = m.rms_px;
+          entry["incidence_deg"] = m.incidence_deg;
+          if (m.best()) entry["camera_from_marker"] = PoseToJson(m.best()->camera_from_marker);
+        }
+      }
       list.push_back(entry);
     }
     total_detections += static_cast<int64_t>(detections.size());
@@ -97,6 +134,8 @@ void AddDetectCommand(CLI::App* app) {
   cmd->add_option("--set", args->sets, "Override a config key: section.key=value (repeatable)");
   cmd->add_option("--json", args->json, "Write detections as JSON");
   cmd->add_option("--annotate", args->annotate, "Write annotated frames: FILE.png, FILE.avi or a folder");
+  cmd->add_option("--calib", args->calib, "Camera calibration: with --markers, detections are also admitted");
+  cmd->add_option("--markers", args->markers, "Marker configuration (markers.json) for admission");
   cmd->add_flag("--force", args->force, "Replace existing outputs");
   cmd->callback([args] { RunDetect(*args); });
 }
