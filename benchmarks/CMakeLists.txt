@@ -13,3 +13,6 @@ endif()
 add_executable(detector_benchmark detector_benchmark.cc)
 target_link_libraries(detector_benchmark PRIVATE
   monotag::plugins monotag::synth monotag::frontend monotag_warnings)
+
+add_executable(orb_benchmark orb_benchmark.cc)
+target_link_libraries(orb_benchmark PRIVATE monotag::frontend monotag::synth opencv_core opencv_features2d monotag_warnings)

@@ -9,11 +9,12 @@ add_library(monotag_frontend
   src/marker_detector.cc
   src/marker_dictionary.cc
   src/marker_observation_json.cc
+  src/orb_extractor.cc
   src/recording.cc
 )
 add_library(monotag::frontend ALIAS monotag_frontend)
 target_include_directories(monotag_frontend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_frontend
   PUBLIC monotag::core nlohmann_json::nlohmann_json
-  PRIVATE opencv_core opencv_calib3d opencv_aruco opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
+  PRIVATE opencv_core opencv_calib3d opencv_features2d opencv_aruco opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
           monotag_warnings)

@@ -19,6 +19,18 @@ std::string ReadTextFile(const std::string& path) {
   return buffer.str();
 }
 
+void ForEachDataLine(const std::string& path, const std::function<void(const std::string&, int)>& visit) {
+  std::istringstream in(ReadTextFile(path));
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    visit(line, line_number);
+  }
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   const std::string temp = path + ".tmp-" + std::to_string(::getpid());
   {

@@ -17,13 +17,8 @@ std::string LineContext(const std::string& path, int line_number) {
 }  // namespace
 
 Trajectory ReadTumTrajectory(const std::string& path) {
-  std::istringstream in(ReadTextFile(path));
   Trajectory trajectory;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.empty() || line[0] == '#') continue;
+  ForEachDataLine(path, [&](const std::string& line, int line_number) {
     std::istringstream fields(line);
     std::string stamp;
     double tx, ty, tz, qx, qy, qz, qw;
@@ -37,18 +32,13 @@ Trajectory ReadTumTrajectory(const std::string& path) {
       throw IoError(LineContext(path, line_number) + ": quaternion is not unit-norm");
     pose.world_from_body = Rigid3d(q, Eigen::Vector3d(tx, ty, tz));
     trajectory.push_back(pose);
-  }
+  });
   return trajectory;
 }
 
 Trajectory ReadEurocTrajectory(const std::string& path) {
-  std::istringstream in(ReadTextFile(path));
   Trajectory trajectory;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.empty() || line[0] == '#') continue;
+  ForEachDataLine(path, [&](std::string line, int line_number) {
     for (char& c : line)
       if (c == ',') c = ' ';
     std::istringstream fields(line);
@@ -58,7 +48,7 @@ Trajectory ReadEurocTrajectory(const std::string& path) {
       throw IoError(LineContext(path, line_number) + ": expected EuRoC fields t,p,q");
     trajectory.push_back(
         {t_ns, Rigid3d(Eigen::Quaterniond(qw, qx, qy, qz), Eigen::Vector3d(px, py, pz))});
-  }
+  });
   return trajectory;
 }
 

@@ -38,18 +38,13 @@ std::vector<std::string> ListImages(const fs::path& folder) {
 
 // `index timestamp_s` or `timestamp_s` per line; '#' starts a comment.
 std::vector<TimestampNs> ReadTimestampsFile(const std::string& path) {
-  std::istringstream in(ReadTextFile(path));
   std::vector<TimestampNs> stamps;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.empty() || line[0] == '#') continue;
+  ForEachDataLine(path, [&](const std::string& line, int line_number) {
     std::istringstream fields(line);
     std::vector<std::string> tokens;
     std::string token;
     while (fields >> token) tokens.push_back(token);
-    if (tokens.empty()) continue;
+    if (tokens.empty()) return;
     if (tokens.size() > 2)
       throw IoError("timestamps '" + path + "' line " + std::to_string(line_number) +
                     ": expected 'index timestamp_s'");
@@ -62,7 +57,7 @@ std::vector<TimestampNs> ReadTimestampsFile(const std::string& path) {
       throw IoError("timestamps '" + path + "' line " + std::to_string(line_number) +
                     ": bad timestamp '" + tokens.back() + "'");
     stamps.push_back(t_ns);
-  }
+  });
   return stamps;
 }
 
@@ -213,15 +208,9 @@ class VideoSource : public FrameSource {
 // EuRoC cam folder: data.csv (`#timestamp [ns],filename`) and data/.
 std::unique_ptr<FrameSource> OpenEurocCam(const fs::path& cam_dir, const FrameSourceOptions& options) {
   const std::string csv = (cam_dir / "data.csv").string();
-  std::istringstream in(ReadTextFile(csv));
   std::vector<std::string> files;
   std::vector<TimestampNs> stamps;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.empty() || line[0] == '#') continue;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+  ForEachDataLine(csv, [&](const std::string& line, int line_number) {
     const size_t comma = line.find(',');
     if (comma == std::string::npos)
       throw IoError("'" + csv + "' line " + std::to_string(line_number) + ": expected 'timestamp,filename'");
@@ -233,7 +222,7 @@ std::unique_ptr<FrameSource> OpenEurocCam(const fs::path& cam_dir, const FrameSo
     std::string name = line.substr(comma + 1);
     name.erase(0, name.find_first_not_of(' '));
     files.push_back((cam_dir / "data" / name).string());
-  }
+  });
   Clock clock(std::move(stamps), csv, 0.0);
   if (!options.timestamps_path.empty()) clock = Clock(ReadTimestampsFile(options.timestamps_path), options.timestamps_path, 0.0);
   return std::make_unique<ImageListSource>(std::move(files), std::move(clock), options.grayscale,

@@ -15,13 +15,8 @@ namespace fs = std::filesystem;
 namespace {
 
 Estimate ReadFramesJsonl(const std::string& path) {
-  std::istringstream in(ReadTextFile(path));
   Estimate estimate;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.empty()) continue;
+  ForEachDataLine(path, [&](const std::string& line, int line_number) {
     const std::string where = "'" + path + "' line " + std::to_string(line_number);
     nlohmann::json record;
     try {
@@ -32,7 +27,7 @@ Estimate ReadFramesJsonl(const std::string& path) {
     ++estimate.total_frames;
     try {
       const auto& camera = record.at("camera");
-      if (!camera.at("valid").get<bool>()) continue;
+      if (!camera.at("valid").get<bool>()) return;
       EstimatedPose pose;
       pose.frame = record.at("frame").get<int64_t>();
       pose.timestamp_ns = SecondsToNs(record.at("timestamp_s").get<double>());
@@ -45,7 +40,7 @@ Estimate ReadFramesJsonl(const std::string& path) {
     } catch (const ConfigError& error) {
       throw IoError(error.what());
     }
-  }
+  });
   return estimate;
 }
 

@@ -124,8 +124,9 @@ Scene BaseDeskScene(const std::string& name, uint32_t seed, const std::string& t
   return scene;
 }
 
-Scene DeskLoop(uint32_t seed) {
-  Scene scene = BaseDeskScene("desk_loop", seed, "blocks");
+// One desk, two 48 mm markers on it, a 10 s loop back to the start.
+Scene DeskWithTwoMarkers(const std::string& name, uint32_t seed, const std::string& texture_type) {
+  Scene scene = BaseDeskScene(name, seed, texture_type);
   AddDeskMarker(&scene, 0, {-0.13, 0.52, 0.75}, 12.0);
   AddDeskMarker(&scene, 1, {0.16, 0.62, 0.75}, -20.0);
   scene.frames = 300;
@@ -133,14 +134,8 @@ Scene DeskLoop(uint32_t seed) {
   return scene;
 }
 
-Scene LowTexture(uint32_t seed) {
-  Scene scene = BaseDeskScene("low_texture", seed, "flat");
-  AddDeskMarker(&scene, 0, {-0.13, 0.52, 0.75}, 12.0);
-  AddDeskMarker(&scene, 1, {0.16, 0.62, 0.75}, -20.0);
-  scene.frames = 300;
-  scene.camera_path = DeskLoopPath({0.0, 0.6, 0.75}, 10.0);
-  return scene;
-}
+Scene DeskLoop(uint32_t seed) { return DeskWithTwoMarkers("desk_loop", seed, "blocks"); }
+Scene LowTexture(uint32_t seed) { return DeskWithTwoMarkers("low_texture", seed, "flat"); }
 
 Scene NoMarkers(uint32_t seed) {
   Scene scene = BaseDeskScene("no_markers", seed, "blocks");

@@ -2,11 +2,16 @@
 // File helpers that keep outputs safe: atomic writes (temp file + rename) and output
 // folders that are never overwritten without an explicit --force.
 
+#include <functional>
 #include <string>
 
 namespace monotag {
 
 std::string ReadTextFile(const std::string& path);  // throws IoError naming the file
+
+// Calls `visit(line, line_number)` for every line of a text file that is neither empty nor
+// a '#' comment; numbers count from 1 and a trailing '\r' is dropped.
+void ForEachDataLine(const std::string& path, const std::function<void(const std::string&, int)>& visit);
 
 // Writes to `path.tmp-<pid>` then renames over `path`, so readers never see half a file.
 void WriteFileAtomically(const std::string& path, const std::string& content);
