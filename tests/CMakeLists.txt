@@ -40,7 +40,7 @@ target_compile_definitions(plugins_test PRIVATE
 add_dependencies(plugins_test monotag_example_detector monotag_wrong_abi_detector)
 
 monotag_add_test(backend_test
-  SOURCES backend/marker_corner_error_test.cc
+  SOURCES backend/marker_corner_error_test.cc backend/point_bundle_adjustment_test.cc
   LIBS monotag::backend Ceres::ceres)
 
 monotag_add_test(e2e_test
