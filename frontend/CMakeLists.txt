@@ -10,6 +10,7 @@ add_library(monotag_frontend
   src/marker_dictionary.cc
   src/marker_observation_json.cc
   src/orb_extractor.cc
+  src/orb_matcher.cc
   src/recording.cc
 )
 add_library(monotag::frontend ALIAS monotag_frontend)

@@ -3,9 +3,10 @@
 add_library(monotag_tracker
   src/marker_reconstruction.cc
   src/rigid_group_pose.cc
+  src/two_view_initializer.cc
 )
 add_library(monotag::tracker ALIAS monotag_tracker)
 target_include_directories(monotag_tracker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_tracker
   PUBLIC monotag::core monotag::frontend monotag::backend
-  PRIVATE monotag_warnings)
+  PRIVATE opencv_core opencv_calib3d monotag_warnings)
