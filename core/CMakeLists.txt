@@ -2,11 +2,13 @@
 add_library(monotag_core
   src/alignment.cc
   src/camera.cc
+  src/descriptor.cc
   src/errors.cc
   src/file_io.cc
   src/json_geometry.cc
   src/json_overrides.cc
   src/logging.cc
+  src/map.cc
   src/rigid3.cc
   src/sim3.cc
   src/time.cc

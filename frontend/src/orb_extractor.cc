@@ -240,17 +240,6 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
   return features;
 }
 
-int HammingDistance(const OrbDescriptor& a, const OrbDescriptor& b) {
-  int distance = 0;
-  for (size_t i = 0; i < a.size(); i += 8) {
-    uint64_t x, y;
-    std::memcpy(&x, a.data() + i, 8);
-    std::memcpy(&y, b.data() + i, 8);
-    distance += __builtin_popcountll(x ^ y);
-  }
-  return distance;
-}
-
 Image MakeExclusionMask(int width, int height, const std::vector<std::array<Eigen::Vector2d, 4>>& regions,
                         double padding_px) {
   if (padding_px < 0) padding_px = std::max(8.0, 0.012 * std::hypot(width, height));

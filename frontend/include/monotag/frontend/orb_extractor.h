@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "monotag/core/camera.h"
+#include "monotag/core/descriptor.h"
 #include "monotag/core/image.h"
 
 namespace monotag {
@@ -29,8 +30,6 @@ struct OrbOptions {
 
   void Validate() const;  // throws ConfigError
 };
-
-using OrbDescriptor = std::array<uint8_t, 32>;
 
 struct OrbKeypoint {
   Eigen::Vector2d pixel;  // level-0 pixel coordinates, OpenCV convention
@@ -59,8 +58,6 @@ class OrbExtractor {
   OrbOptions options_;
   std::vector<std::array<int8_t, 4>> pattern_;  // 256 point pairs (x1, y1, x2, y2)
 };
-
-int HammingDistance(const OrbDescriptor& a, const OrbDescriptor& b);
 
 // A mask that excludes each quadrilateral's convex hull padded by `padding_px` (default
 // rule: max(8 px, 0.012 of the image diagonal)); 255 = usable.

@@ -1,0 +1,118 @@
+#pragma once
+// The map model: keyframes, map points, the covisibility graph and the spanning tree, and
+// the Atlas that holds several maps. Plain data with invariant-keeping mutators; the tracker
+// is the only module that calls the mutators (DESIGN.md §2). Ids are assigned by the map
+// that owns the object, never by global counters. Every frame's pose is stored relative to
+// a reference keyframe, so a correction of the keyframe reaches its frames exactly once.
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <vector>
+
+#include "monotag/core/descriptor.h"
+#include "monotag/core/ids.h"
+#include "monotag/core/rigid3.h"
+#include "monotag/core/time.h"
+
+namespace monotag {
+
+struct KeyPointObservation {
+  Eigen::Vector2d pixel;
+  Eigen::Vector3d bearing;  // unit ray through the camera model
+  int octave = 0;
+  float angle_rad = 0.0f;
+  OrbDescriptor descriptor{};
+};
+
+struct MapPoint {
+  MapPointId id;
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
+  OrbDescriptor descriptor{};  // the most representative of its observations
+  std::map<KeyFrameId, int> observations;  // keyframe -> keypoint index
+  KeyFrameId reference;                    // the keyframe that created it
+  int times_visible = 0;  // predicted in view
+  int times_found = 0;    // actually matched
+};
+
+struct KeyFrame {
+  KeyFrameId id;
+  FrameId frame;
+  TimestampNs timestamp_ns = 0;
+  Rigid3d camera_from_world;
+  std::vector<KeyPointObservation> keypoints;
+  std::vector<MapPointId> point_of_keypoint;  // invalid id where no map point
+  KeyFrameId parent;                          // spanning tree (invalid for the root)
+  std::set<KeyFrameId> children;
+  std::map<KeyFrameId, int> covisibility;     // shared map points with other keyframes
+  std::set<KeyFrameId> loop_edges;
+};
+
+struct FrameAnchor {
+  KeyFrameId reference;
+  Rigid3d camera_from_reference;  // camera_from_world = camera_from_reference * reference's
+};
+
+class Map {
+ public:
+  explicit Map(MapId id) : id_(id) {}
+
+  MapId id() const { return id_; }
+  int revision() const { return revision_; }
+  void BumpRevision() { ++revision_; }
+
+  KeyFrameId AddKeyFrame(KeyFrame keyframe);  // assigns the id, links it into the tree later
+  MapPointId AddMapPoint(const Eigen::Vector3d& position_world, const OrbDescriptor& descriptor, KeyFrameId reference);
+  // Links keypoint `index` of `keyframe` to `point` (both must exist; the keypoint must be
+  // free). Covisibility is updated by UpdateConnections.
+  void AddObservation(KeyFrameId keyframe, int index, MapPointId point);
+  void RemoveObservation(KeyFrameId keyframe, MapPointId point);
+  void EraseMapPoint(MapPointId point);
+  // Erases a keyframe: its observations go, its children are re-parented to their most
+  // covisible remaining keyframe (or its parent). The root cannot be erased.
+  void EraseKeyFrame(KeyFrameId keyframe);
+
+  // Recomputes the covisibility of `keyframe` with every keyframe sharing a point and, when
+  // it has no parent yet and is not the first keyframe, attaches it to the tree under its
+  // most covisible keyframe.
+  void UpdateConnections(KeyFrameId keyframe);
+  // Keyframes sharing at least `min_weight` points, most covisible first (ties by id).
+  std::vector<KeyFrameId> CovisibleKeyFrames(KeyFrameId keyframe, int min_weight = 1) const;
+
+  void SetFrameAnchor(FrameId frame, const FrameAnchor& anchor) { frame_anchors_[frame] = anchor; }
+  std::optional<Rigid3d> FrameCameraFromWorld(FrameId frame) const;
+
+  const KeyFrame& keyframe(KeyFrameId id) const;
+  KeyFrame& mutable_keyframe(KeyFrameId id);
+  const MapPoint& map_point(MapPointId id) const;
+  MapPoint& mutable_map_point(MapPointId id);
+  bool HasKeyFrame(KeyFrameId id) const { return keyframes_.count(id) > 0; }
+  bool HasMapPoint(MapPointId id) const { return points_.count(id) > 0; }
+  const std::map<KeyFrameId, KeyFrame>& keyframes() const { return keyframes_; }
+  const std::map<MapPointId, MapPoint>& map_points() const { return points_; }
+
+ private:
+  MapId id_;
+  int revision_ = 0;
+  KeyFrameId::ValueType next_keyframe_ = 0;
+  MapPointId::ValueType next_point_ = 0;
+  std::map<KeyFrameId, KeyFrame> keyframes_;
+  std::map<MapPointId, MapPoint> points_;
+  std::map<FrameId, FrameAnchor> frame_anchors_;
+
+  const KeyFrame& keyframe_at(KeyFrameId id) const;
+};
+
+// Several maps: a persistent loss starts a new one; merges come with the Atlas issue.
+class Atlas {
+ public:
+  Map& CreateMap();
+  Map* current() { return maps_.empty() ? nullptr : maps_.back().get(); }
+  const std::vector<std::unique_ptr<Map>>& maps() const { return maps_; }
+
+ private:
+  std::vector<std::unique_ptr<Map>> maps_;
+};
+
+}  // namespace monotag

@@ -1,0 +1,163 @@
+#include "monotag/core/map.h"
+
+#include <algorithm>
+
+#include "monotag/core/errors.h"
+
+namespace monotag {
+
+KeyFrameId Map::AddKeyFrame(KeyFrame keyframe) {
+  keyframe.id = KeyFrameId(next_keyframe_++);
+  keyframe.point_of_keypoint.assign(keyframe.keypoints.size(), MapPointId());
+  keyframe.parent = KeyFrameId();
+  keyframe.children.clear();
+  keyframe.covisibility.clear();
+  const KeyFrameId id = keyframe.id;
+  keyframes_.emplace(id, std::move(keyframe));
+  return id;
+}
+
+MapPointId Map::AddMapPoint(const Eigen::Vector3d& position_world, const OrbDescriptor& descriptor, KeyFrameId reference) {
+  MapPoint point;
+  point.id = MapPointId(next_point_++);
+  point.position_world = position_world;
+  point.descriptor = descriptor;
+  point.reference = reference;
+  const MapPointId id = point.id;
+  points_.emplace(id, std::move(point));
+  return id;
+}
+
+void Map::AddObservation(KeyFrameId keyframe, int index, MapPointId point) {
+  KeyFrame& kf = mutable_keyframe(keyframe);
+  MapPoint& mp = mutable_map_point(point);
+  MONOTAG_CHECK(index >= 0 && index < static_cast<int>(kf.keypoints.size()), "keypoint index out of range");
+  MONOTAG_CHECK(!kf.point_of_keypoint[index].valid(), "keypoint already observes a map point");
+  MONOTAG_CHECK(!mp.observations.count(keyframe), "map point already observed by this keyframe");
+  kf.point_of_keypoint[index] = point;
+  mp.observations[keyframe] = index;
+}
+
+void Map::RemoveObservation(KeyFrameId keyframe, MapPointId point) {
+  KeyFrame& kf = mutable_keyframe(keyframe);
+  MapPoint& mp = mutable_map_point(point);
+  const auto it = mp.observations.find(keyframe);
+  if (it == mp.observations.end()) return;
+  kf.point_of_keypoint[it->second] = MapPointId();
+  mp.observations.erase(it);
+}
+
+void Map::EraseMapPoint(MapPointId point) {
+  const MapPoint& mp = map_point(point);
+  for (const auto& [keyframe, index] : mp.observations) mutable_keyframe(keyframe).point_of_keypoint[index] = MapPointId();
+  points_.erase(point);
+}
+
+void Map::UpdateConnections(KeyFrameId keyframe) {
+  KeyFrame& kf = mutable_keyframe(keyframe);
+  std::map<KeyFrameId, int> counts;
+  for (const MapPointId& point : kf.point_of_keypoint) {
+    if (!point.valid()) continue;
+    for (const auto& [other, index] : map_point(point).observations)
+      if (other != keyframe) ++counts[other];
+  }
+  // Symmetric weights: drop stale edges, then set the new ones on both sides.
+  for (const auto& [other, weight] : kf.covisibility)
+    if (HasKeyFrame(other)) mutable_keyframe(other).covisibility.erase(keyframe);
+  kf.covisibility = counts;
+  for (const auto& [other, weight] : counts) mutable_keyframe(other).covisibility[keyframe] = weight;
+  if (!kf.parent.valid() && keyframe != keyframes_.begin()->first && !counts.empty()) {
+    const KeyFrameId parent = CovisibleKeyFrames(keyframe).front();
+    kf.parent = parent;
+    mutable_keyframe(parent).children.insert(keyframe);
+  }
+}
+
+std::vector<KeyFrameId> Map::CovisibleKeyFrames(KeyFrameId keyframe, int min_weight) const {
+  std::vector<std::pair<int, KeyFrameId>> ranked;
+  for (const auto& [other, weight] : keyframe_at(keyframe).covisibility)
+    if (weight >= min_weight) ranked.push_back({weight, other});
+  std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  std::vector<KeyFrameId> out;
+  for (const auto& [weight, id] : ranked) out.push_back(id);
+  return out;
+}
+
+void Map::EraseKeyFrame(KeyFrameId keyframe) {
+  MONOTAG_CHECK(keyframe != keyframes_.begin()->first, "the root keyframe cannot be erased");
+  KeyFrame& kf = mutable_keyframe(keyframe);
+  for (size_t i = 0; i < kf.point_of_keypoint.size(); ++i)
+    if (kf.point_of_keypoint[i].valid()) mutable_map_point(kf.point_of_keypoint[i]).observations.erase(keyframe);
+  for (const auto& [other, weight] : kf.covisibility) mutable_keyframe(other).covisibility.erase(keyframe);
+  const KeyFrameId parent = kf.parent;
+  const std::set<KeyFrameId> children = kf.children;
+  if (parent.valid()) mutable_keyframe(parent).children.erase(keyframe);
+  // Frames anchored on the erased keyframe move to its parent, keeping their world poses.
+  for (auto& [frame, anchor] : frame_anchors_) {
+    if (anchor.reference != keyframe || !parent.valid()) continue;
+    anchor.camera_from_reference =
+        anchor.camera_from_reference * kf.camera_from_world * keyframe_at(parent).camera_from_world.Inverse();
+    anchor.reference = parent;
+  }
+  keyframes_.erase(keyframe);
+  for (const KeyFrameId child : children) {
+    KeyFrame& c = mutable_keyframe(child);
+    KeyFrameId new_parent = parent;
+    for (const KeyFrameId candidate : CovisibleKeyFrames(child)) {
+      // A child may not adopt one of its own descendants.
+      KeyFrameId walk = candidate;
+      bool descendant = false;
+      while (walk.valid()) {
+        if (walk == child) descendant = true;
+        walk = keyframe_at(walk).parent;
+      }
+      if (!descendant) {
+        new_parent = candidate;
+        break;
+      }
+    }
+    c.parent = new_parent;
+    if (new_parent.valid()) mutable_keyframe(new_parent).children.insert(child);
+  }
+}
+
+std::optional<Rigid3d> Map::FrameCameraFromWorld(FrameId frame) const {
+  const auto it = frame_anchors_.find(frame);
+  if (it == frame_anchors_.end() || !HasKeyFrame(it->second.reference)) return std::nullopt;
+  return it->second.camera_from_reference * keyframe_at(it->second.reference).camera_from_world;
+}
+
+const KeyFrame& Map::keyframe(KeyFrameId id) const { return keyframe_at(id); }
+
+const KeyFrame& Map::keyframe_at(KeyFrameId id) const {
+  const auto it = keyframes_.find(id);
+  MONOTAG_CHECK(it != keyframes_.end(), "unknown keyframe");
+  return it->second;
+}
+
+KeyFrame& Map::mutable_keyframe(KeyFrameId id) {
+  const auto it = keyframes_.find(id);
+  MONOTAG_CHECK(it != keyframes_.end(), "unknown keyframe");
+  return it->second;
+}
+
+const MapPoint& Map::map_point(MapPointId id) const {
+  const auto it = points_.find(id);
+  MONOTAG_CHECK(it != points_.end(), "unknown map point");
+  return it->second;
+}
+
+MapPoint& Map::mutable_map_point(MapPointId id) {
+  const auto it = points_.find(id);
+  MONOTAG_CHECK(it != points_.end(), "unknown map point");
+  return it->second;
+}
+
+Map& Atlas::CreateMap() {
+  maps_.push_back(std::make_unique<Map>(MapId(static_cast<MapId::ValueType>(maps_.size()))));
+  return *maps_.back();
+}
+
+}  // namespace monotag

@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/map.h"
+
+namespace monotag {
+namespace {
+
+KeyFrame MakeKeyFrame(int frame, double x, int keypoints) {
+  KeyFrame kf;
+  kf.frame = FrameId(frame);
+  kf.camera_from_world = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-x, 0, 0));
+  kf.keypoints.resize(keypoints);
+  return kf;
+}
+
+// Keyframes 0..3 along x; points 0..9 seen by 0,1,2; points 10..14 by 2,3.
+struct Fixture {
+  Map map{MapId(0)};
+  std::vector<KeyFrameId> kfs;
+  std::vector<MapPointId> points;
+  Fixture() {
+    for (int i = 0; i < 4; ++i) kfs.push_back(map.AddKeyFrame(MakeKeyFrame(10 * i, 0.1 * i, 20)));
+    for (int p = 0; p < 15; ++p) points.push_back(map.AddMapPoint(Eigen::Vector3d(p, 0, 5), {}, kfs[0]));
+    for (int p = 0; p < 10; ++p)
+      for (int k = 0; k < 3; ++k) map.AddObservation(kfs[k], p, points[p]);
+    for (int p = 10; p < 15; ++p)
+      for (int k = 2; k < 4; ++k) map.AddObservation(kfs[k], p, points[p]);
+    for (const KeyFrameId kf : kfs) map.UpdateConnections(kf);
+  }
+};
+
+TEST(Map, CovisibilityIsSymmetricAndTheTreeFollowsIt) {
+  Fixture f;
+  EXPECT_EQ(f.map.keyframe(f.kfs[0]).covisibility.at(f.kfs[1]), 10);
+  EXPECT_EQ(f.map.keyframe(f.kfs[1]).covisibility.at(f.kfs[0]), 10);
+  EXPECT_EQ(f.map.keyframe(f.kfs[2]).covisibility.at(f.kfs[3]), 5);
+  EXPECT_FALSE(f.map.keyframe(f.kfs[0]).covisibility.count(f.kfs[3]));
+  EXPECT_EQ(f.map.CovisibleKeyFrames(f.kfs[2]), (std::vector<KeyFrameId>{f.kfs[0], f.kfs[1], f.kfs[3]}));
+  EXPECT_EQ(f.map.CovisibleKeyFrames(f.kfs[2], 6).size(), 2u);
+  EXPECT_FALSE(f.map.keyframe(f.kfs[0]).parent.valid());
+  EXPECT_EQ(f.map.keyframe(f.kfs[1]).parent, f.kfs[0]);
+  EXPECT_EQ(f.map.keyframe(f.kfs[3]).parent, f.kfs[2]);
+  EXPECT_TRUE(f.map.keyframe(f.kfs[2]).children.count(f.kfs[3]));
+  EXPECT_THROW(f.map.AddObservation(f.kfs[0], 0, f.points[0]), RunError);
+}
+
+TEST(Map, FramesFollowTheirReferenceKeyFrameExactlyOnce) {
+  Fixture f;
+  const Rigid3d camera_from_reference(Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitY())),
+                                      Eigen::Vector3d(0.01, 0, 0));
+  f.map.SetFrameAnchor(FrameId(25), {f.kfs[2], camera_from_reference});
+  const Rigid3d before = *f.map.FrameCameraFromWorld(FrameId(25));
+  // A correction of the keyframe moves the frame with it.
+  const Rigid3d correction(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0.05, 0));
+  f.map.mutable_keyframe(f.kfs[2]).camera_from_world = f.map.keyframe(f.kfs[2]).camera_from_world * correction;
+  const Rigid3d after = *f.map.FrameCameraFromWorld(FrameId(25));
+  EXPECT_LT((after.translation - (before * correction).translation).norm(), 1e-12);
+  EXPECT_FALSE(f.map.FrameCameraFromWorld(FrameId(99)).has_value());
+}
+
+TEST(Map, ErasingAKeyFrameKeepsFramePosesAndReparentsChildren) {
+  Fixture f;
+  f.map.SetFrameAnchor(FrameId(21), {f.kfs[2], Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0))});
+  const Rigid3d before = *f.map.FrameCameraFromWorld(FrameId(21));
+  f.map.EraseKeyFrame(f.kfs[2]);
+  EXPECT_FALSE(f.map.HasKeyFrame(f.kfs[2]));
+  const Rigid3d after = *f.map.FrameCameraFromWorld(FrameId(21));
+  EXPECT_LT((after.translation - before.translation).norm(), 1e-12);
+  EXPECT_EQ(f.map.map_point(f.points[12]).observations.size(), 1u);
+  EXPECT_FALSE(f.map.keyframe(f.kfs[0]).covisibility.count(f.kfs[2]));
+  EXPECT_TRUE(f.map.keyframe(f.kfs[3]).parent.valid());
+  EXPECT_NE(f.map.keyframe(f.kfs[3]).parent, f.kfs[2]);
+  EXPECT_THROW(f.map.EraseKeyFrame(f.kfs[0]), RunError);
+  f.map.EraseMapPoint(f.points[0]);
+  EXPECT_FALSE(f.map.keyframe(f.kfs[0]).point_of_keypoint[0].valid());
+}
+
+TEST(Atlas, MapsGetTheirOwnIds) {
+  Atlas atlas;
+  EXPECT_EQ(atlas.current(), nullptr);
+  EXPECT_EQ(atlas.CreateMap().id(), MapId(0));
+  EXPECT_EQ(atlas.CreateMap().id(), MapId(1));
+  EXPECT_EQ(atlas.current()->id(), MapId(1));
+  // Ids are per map: a new map's first keyframe is 0 again.
+  EXPECT_EQ(atlas.current()->AddKeyFrame(KeyFrame()), KeyFrameId(0));
+}
+
+}  // namespace
+}  // namespace monotag
