@@ -20,7 +20,7 @@ monotag_add_test(core_test
 
 monotag_add_test(frontend_test
   SOURCES frontend/calibration_io_test.cc frontend/recording_test.cc frontend/marker_config_test.cc
-          frontend/marker_admission_test.cc frontend/orb_extractor_test.cc
+          frontend/marker_admission_test.cc frontend/orb_extractor_test.cc frontend/orb_matcher_test.cc
   LIBS monotag::frontend monotag::plugins monotag::synth opencv_core opencv_imgcodecs)
 
 monotag_add_test(synth_test

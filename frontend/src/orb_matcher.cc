@@ -1,6 +1,9 @@
 #include "monotag/frontend/orb_matcher.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <map>
 
 namespace monotag {
 namespace {
@@ -44,6 +47,91 @@ std::vector<DescriptorMatch> MatchBruteForce(const std::vector<OrbDescriptor>& f
     if (options.mutual && backward[b.index].index != static_cast<int>(i)) continue;
     matches.push_back({static_cast<int>(i), b.index, b.distance});
   }
+  return matches;
+}
+
+std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& keypoints,
+                                               const std::vector<OrbDescriptor>& descriptors,
+                                               const std::vector<ProjectedPoint>& points,
+                                               const ProjectionMatchOptions& options) {
+  // A coarse grid over the keypoints so that each window visits only nearby cells.
+  constexpr double kCell = 32.0;
+  std::map<std::pair<int, int>, std::vector<int>> grid;
+  for (int i = 0; i < static_cast<int>(keypoints.size()); ++i)
+    grid[{static_cast<int>(std::floor(keypoints[i].pixel.x() / kCell)), static_cast<int>(std::floor(keypoints[i].pixel.y() / kCell))}]
+        .push_back(i);
+  std::map<int, DescriptorMatch> by_keypoint;  // keypoint -> best claim
+  for (int p = 0; p < static_cast<int>(points.size()); ++p) {
+    const ProjectedPoint& point = points[p];
+    const double radius = options.radius_px * std::pow(options.scale_factor, point.predicted_octave);
+    const int x0 = static_cast<int>(std::floor((point.pixel.x() - radius) / kCell));
+    const int x1 = static_cast<int>(std::floor((point.pixel.x() + radius) / kCell));
+    const int y0 = static_cast<int>(std::floor((point.pixel.y() - radius) / kCell));
+    const int y1 = static_cast<int>(std::floor((point.pixel.y() + radius) / kCell));
+    int best = -1, best_distance = std::numeric_limits<int>::max(), second = std::numeric_limits<int>::max();
+    for (int gy = y0; gy <= y1; ++gy) {
+      for (int gx = x0; gx <= x1; ++gx) {
+        const auto it = grid.find({gx, gy});
+        if (it == grid.end()) continue;
+        for (int k : it->second) {
+          if (std::abs(keypoints[k].octave - point.predicted_octave) > options.octave_tolerance) continue;
+          if ((keypoints[k].pixel - point.pixel).squaredNorm() > radius * radius) continue;
+          const int d = HammingDistance(point.descriptor, descriptors[k]);
+          if (d < best_distance) {
+            second = best_distance;
+            best_distance = d;
+            best = k;
+          } else if (d < second) {
+            second = d;
+          }
+        }
+      }
+    }
+    if (best < 0 || best_distance > options.max_distance) continue;
+    if (second != std::numeric_limits<int>::max() && best_distance > options.ratio * second) continue;
+    const auto claim = by_keypoint.find(best);
+    if (claim == by_keypoint.end() || best_distance < claim->second.distance) by_keypoint[best] = {p, best, best_distance};
+  }
+  std::vector<DescriptorMatch> matches;
+  for (const auto& [keypoint, match] : by_keypoint) matches.push_back(match);
+  std::sort(matches.begin(), matches.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return matches;
+}
+
+std::vector<DescriptorMatch> MatchEpipolar(const std::vector<OrbDescriptor>& descriptors1,
+                                           const std::vector<Eigen::Vector3d>& bearings1,
+                                           const std::vector<OrbDescriptor>& descriptors2,
+                                           const std::vector<Eigen::Vector3d>& bearings2,
+                                           const Rigid3d& second_from_first, const EpipolarMatchOptions& options) {
+  const Eigen::Vector3d t = second_from_first.translation;
+  const double sin_limit = std::sin(options.max_epipolar_angle_rad);
+  std::map<int, DescriptorMatch> by_second;
+  for (int i = 0; i < static_cast<int>(descriptors1.size()); ++i) {
+    if (bearings1[i].squaredNorm() < 0.5) continue;  // not projectable
+    // The epipolar plane in view 2 holds the translation and the rotated first ray.
+    const Eigen::Vector3d normal = t.cross(second_from_first.rotation * bearings1[i]);
+    if (normal.norm() < 1e-9) continue;
+    const Eigen::Vector3d n = normal.normalized();
+    int best = -1, best_distance = std::numeric_limits<int>::max(), second = std::numeric_limits<int>::max();
+    for (int j = 0; j < static_cast<int>(descriptors2.size()); ++j) {
+      if (bearings2[j].squaredNorm() < 0.5 || std::abs(n.dot(bearings2[j])) > sin_limit) continue;
+      const int d = HammingDistance(descriptors1[i], descriptors2[j]);
+      if (d < best_distance) {
+        second = best_distance;
+        best_distance = d;
+        best = j;
+      } else if (d < second) {
+        second = d;
+      }
+    }
+    if (best < 0 || best_distance > options.max_distance) continue;
+    if (second != std::numeric_limits<int>::max() && best_distance > options.ratio * second) continue;
+    const auto claim = by_second.find(best);
+    if (claim == by_second.end() || best_distance < claim->second.distance) by_second[best] = {i, best, best_distance};
+  }
+  std::vector<DescriptorMatch> matches;
+  for (const auto& [j, match] : by_second) matches.push_back(match);
+  std::sort(matches.begin(), matches.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return matches;
 }
 
