@@ -66,11 +66,13 @@ std::vector<Candidate> Distribute(const std::vector<Candidate>& candidates, floa
   return kept;
 }
 
-// Orientation by the intensity centroid of a disc of radius r.
-float IntensityCentroidAngle(const cv::Mat& image, int cx, int cy, int r) {
+constexpr int kOrientationBins = 30;
+
+// Orientation by the intensity centroid of a disc of radius r (half widths per row given).
+float IntensityCentroidAngle(const cv::Mat& image, int cx, int cy, int r, const std::vector<int>& half_width) {
   int m01 = 0, m10 = 0;  // at most 31 * 31 * 15 * 255: fits an int
   for (int v = -r; v <= r; ++v) {
-    const int half = static_cast<int>(std::floor(std::sqrt(static_cast<double>(r * r - v * v))));
+    const int half = half_width[v + r];
     const uint8_t* row = image.ptr<uint8_t>(cy + v);
     int row_sum = 0;
     for (int u = -half; u <= half; ++u) {
@@ -117,6 +119,21 @@ OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
     do draw(&pair[2], &pair[3]);
     while (pair[0] == pair[2] && pair[1] == pair[3]);
   }
+  steered_.resize(kOrientationBins);
+  for (int bin = 0; bin < kOrientationBins; ++bin) {
+    const double angle = 2.0 * 3.14159265358979323846 * bin / kOrientationBins;
+    const double c = std::cos(angle), s = std::sin(angle);
+    for (int i = 0; i < 256; ++i) {
+      const auto& p = pattern_[i];
+      for (int k = 0; k < 4; k += 2) {
+        steered_[bin][i][k] = static_cast<int8_t>(std::lround(p[k] * c - p[k + 1] * s));
+        steered_[bin][i][k + 1] = static_cast<int8_t>(std::lround(p[k] * s + p[k + 1] * c));
+      }
+    }
+  }
+  const int radius = options_.patch_radius;
+  for (int v = -radius; v <= radius; ++v)
+    disc_half_width_.push_back(static_cast<int>(std::floor(std::sqrt(static_cast<double>(radius * radius - v * v)))));
 }
 
 OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Camera* camera) const {
@@ -154,35 +171,46 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
     const cv::Mat& level_image = pyramid[level];
     const double scale = std::pow(o.scale_factor, level);
     OrbFeatures& out = per_level[level];
-    // FAST once per level at the low threshold; each grid cell keeps its corners that pass
-    // the normal threshold, or its low-threshold corners when it has none (FAST's score is
-    // the largest threshold at which a pixel is a corner, so one pass serves both).
-    std::vector<cv::KeyPoint> found;
+    // FAST once per level at the normal threshold; cells left without a corner are searched
+    // again at the low threshold (most cells of a textured image need no second pass).
     const cv::Rect area(o.edge_threshold - 3, o.edge_threshold - 3, level_image.cols - 2 * (o.edge_threshold - 3),
                         level_image.rows - 2 * (o.edge_threshold - 3));
-    cv::FAST(level_image(area), found, o.fast_min_threshold, true);
     const int cells_x = (area.width + o.cell_px - 1) / o.cell_px, cells_y = (area.height + o.cell_px - 1) / o.cell_px;
-    std::vector<char> cell_has_strong(static_cast<size_t>(cells_x) * cells_y, 0);
-    std::vector<Candidate> all;
-    std::vector<int> cell_of;
-    for (const cv::KeyPoint& k : found) {
-      const float kx = k.pt.x + area.x, ky = k.pt.y + area.y;
+    std::vector<char> cell_has_corner(static_cast<size_t>(cells_x) * cells_y, 0);
+    std::vector<Candidate> candidates;
+    auto keep = [&](const cv::KeyPoint& k, int offset_x, int offset_y) {
+      const float kx = k.pt.x + offset_x, ky = k.pt.y + offset_y;
       if (kx < o.edge_threshold || ky < o.edge_threshold || kx >= level_image.cols - o.edge_threshold ||
           ky >= level_image.rows - o.edge_threshold)
-        continue;
+        return;
       if (mask) {
         const int mx = std::clamp(static_cast<int>(std::lround(kx * scale)), 0, gray.width - 1);
         const int my = std::clamp(static_cast<int>(std::lround(ky * scale)), 0, gray.height - 1);
-        if (mask->at(mx, my) == 0) continue;
+        if (mask->at(mx, my) == 0) return;
       }
-      const int cell = static_cast<int>(k.pt.y) / o.cell_px * cells_x + static_cast<int>(k.pt.x) / o.cell_px;
-      if (k.response >= o.fast_threshold) cell_has_strong[cell] = 1;
-      all.push_back({kx, ky, k.response});
-      cell_of.push_back(cell);
+      candidates.push_back({kx, ky, k.response});
+    };
+    std::vector<cv::KeyPoint> found;
+    cv::FAST(level_image(area), found, o.fast_threshold, true);
+    for (const cv::KeyPoint& k : found) {
+      cell_has_corner[static_cast<int>(k.pt.y) / o.cell_px * cells_x + static_cast<int>(k.pt.x) / o.cell_px] = 1;
+      keep(k, area.x, area.y);
     }
-    std::vector<Candidate> candidates;
-    for (size_t i = 0; i < all.size(); ++i) {
-      if (!cell_has_strong[cell_of[i]] || all[i].response >= o.fast_threshold) candidates.push_back(all[i]);
+    for (int cy = 0; cy < cells_y; ++cy) {
+      for (int cx = 0; cx < cells_x; ++cx) {
+        if (cell_has_corner[cy * cells_x + cx]) continue;
+        // The cell plus FAST's 3 px ring on each side that lies inside the searched area.
+        const int x0 = std::max(0, cx * o.cell_px - 3), y0 = std::max(0, cy * o.cell_px - 3);
+        const int x1 = std::min(area.width, (cx + 1) * o.cell_px + 3), y1 = std::min(area.height, (cy + 1) * o.cell_px + 3);
+        if (x1 - x0 < 7 || y1 - y0 < 7) continue;
+        std::vector<cv::KeyPoint> weak;
+        cv::FAST(level_image(cv::Rect(area.x + x0, area.y + y0, x1 - x0, y1 - y0)), weak, o.fast_min_threshold, true);
+        for (const cv::KeyPoint& k : weak) {
+          const int kx = static_cast<int>(k.pt.x) + x0, ky = static_cast<int>(k.pt.y) + y0;
+          if (kx / o.cell_px != cx || ky / o.cell_px != cy) continue;  // the ring belongs to neighbours
+          keep(k, area.x + x0, area.y + y0);
+        }
+      }
     }
     if (candidates.empty() || quota[level] == 0) return;
     const std::vector<Candidate> kept =
@@ -195,23 +223,22 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
     for (const Candidate& c : kept) {
       const int cx = static_cast<int>(std::lround(c.x)), cy = static_cast<int>(std::lround(c.y));
       OrbKeypoint keypoint;
-      keypoint.angle_rad = IntensityCentroidAngle(level_image, cx, cy, o.patch_radius);
+      keypoint.angle_rad = IntensityCentroidAngle(level_image, cx, cy, o.patch_radius, disc_half_width_);
       keypoint.octave = level;
       keypoint.response = c.response;
       keypoint.scale = static_cast<float>(scale);
       // Level pixel centres map to level-0 pixel centres through the pyramid's scaling.
       keypoint.pixel = Eigen::Vector2d((c.x + 0.5) * scale - 0.5, (c.y + 0.5) * scale - 0.5);
-      const float cos_a = std::cos(keypoint.angle_rad), sin_a = std::sin(keypoint.angle_rad);
+      double turns = keypoint.angle_rad / (2.0 * 3.14159265358979323846);
+      turns -= std::floor(turns);
+      const auto& pairs = steered_[static_cast<int>(std::lround(turns * kOrientationBins)) % kOrientationBins];
+      const uint8_t* centre = blurred.ptr<uint8_t>(cy) + cx;
+      const int step = static_cast<int>(blurred.step);
       OrbDescriptor descriptor{};
       for (int bit = 0; bit < 256; ++bit) {
-        const auto& p = pattern_[bit];
-        auto sample = [&](int px, int py) {
-          // cvRound is a single instruction; std::lround was a tenth of the extraction time.
-          const int u = cvRound(px * cos_a - py * sin_a);
-          const int v = cvRound(px * sin_a + py * cos_a);
-          return blurred.at<uint8_t>(cy + v, cx + u);
-        };
-        if (sample(p[0], p[1]) < sample(p[2], p[3])) descriptor[bit / 8] |= static_cast<uint8_t>(1u << (bit % 8));
+        const auto& p = pairs[bit];
+        if (centre[p[1] * step + p[0]] < centre[p[3] * step + p[2]])
+          descriptor[bit / 8] |= static_cast<uint8_t>(1u << (bit % 8));
       }
       out.keypoints.push_back(keypoint);
       out.descriptors.push_back(descriptor);

@@ -2,7 +2,8 @@
 // ORB features (DESIGN.md §5): an 8-level pyramid (scale 1.2), FAST per grid cell with a
 // threshold of 20 and a retry at 7, quadtree distribution to the per-level quota of 2000
 // keypoints in all, intensity-centroid orientation, and steered BRIEF descriptors of 256
-// bits over a pattern drawn once from a seeded Gaussian (BRIEF's G II sampling). Masked
+// bits over a pattern drawn once from a seeded Gaussian (BRIEF's G II sampling), steered in
+// 12 degree steps as the ORB paper does. Masked
 // pixels (marker interiors, wrists, caller regions) are removed before the quotas.
 
 #include <array>
@@ -57,6 +58,10 @@ class OrbExtractor {
  private:
   OrbOptions options_;
   std::vector<std::array<int8_t, 4>> pattern_;  // 256 point pairs (x1, y1, x2, y2)
+  // The pattern steered to each of 30 orientations (12 degree steps, as in the ORB paper):
+  // per orientation, 256 pairs of (dx, dy) offsets.
+  std::vector<std::array<std::array<int8_t, 4>, 256>> steered_;
+  std::vector<int> disc_half_width_;  // per row of the orientation disc
 };
 
 // A mask that excludes each quadrilateral's convex hull padded by `padding_px` (default
