@@ -6,22 +6,12 @@
 
 #include "monotag/backend/point_reprojection_error.h"
 
+#include "pose_block.h"
+
 namespace monotag {
 namespace {
 
-struct PoseBlock {
-  double q[4];
-  double t[3];
-  explicit PoseBlock(const Rigid3d& pose) {
-    const Eigen::Quaterniond r = pose.rotation.normalized();
-    q[0] = r.x();
-    q[1] = r.y();
-    q[2] = r.z();
-    q[3] = r.w();
-    for (int i = 0; i < 3; ++i) t[i] = pose.translation[i];
-  }
-  Rigid3d ToRigid() const { return Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]), Eigen::Vector3d(t[0], t[1], t[2])); }
-};
+using internal::PoseBlock;
 
 ceres::CostFunction* MakeCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px) {
   const double* params = camera.params().data();

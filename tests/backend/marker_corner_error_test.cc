@@ -7,6 +7,7 @@
 
 #include "monotag/backend/marker_bundle_adjustment.h"
 #include "monotag/backend/marker_corner_error.h"
+#include "jacobian_check.h"
 
 namespace monotag {
 namespace {
@@ -21,28 +22,7 @@ TEST(MarkerCornerError, JacobiansMatchNumericDifferences) {
   const Eigen::Quaterniond mq = Eigen::Quaterniond(Eigen::AngleAxisd(-0.7, Eigen::Vector3d(0, 1, 1).normalized()));
   double camera_q[4] = {cq.x(), cq.y(), cq.z(), cq.w()}, camera_t[3] = {0.05, -0.02, 0.6};
   double marker_q[4] = {mq.x(), mq.y(), mq.z(), mq.w()}, marker_t[3] = {0.1, 0.05, 0.2};
-  double* blocks[4] = {camera_q, camera_t, marker_q, marker_t};
-  const int sizes[4] = {4, 3, 4, 3};
-  double residual[2];
-  double j0[8], j1[6], j2[8], j3[6];
-  double* jacobians[4] = {j0, j1, j2, j3};
-  ASSERT_TRUE(cost->Evaluate(blocks, residual, jacobians));
-  for (int b = 0; b < 4; ++b) {
-    for (int p = 0; p < sizes[b]; ++p) {
-      constexpr double kStep = 1e-7;
-      const double saved = blocks[b][p];
-      double plus[2], minus[2];
-      blocks[b][p] = saved + kStep;
-      ASSERT_TRUE(cost->Evaluate(blocks, plus, nullptr));
-      blocks[b][p] = saved - kStep;
-      ASSERT_TRUE(cost->Evaluate(blocks, minus, nullptr));
-      blocks[b][p] = saved;
-      for (int r = 0; r < 2; ++r) {
-        const double numeric = (plus[r] - minus[r]) / (2 * kStep);
-        EXPECT_NEAR(jacobians[b][r * sizes[b] + p], numeric, 1e-4 * (1 + std::abs(numeric))) << "block " << b << " param " << p;
-      }
-    }
-  }
+  ExpectJacobiansMatchNumeric(*cost, {camera_q, camera_t, marker_q, marker_t});
 }
 
 // Markers on a plane, cameras around them: BA recovers the layout from noisy starts.

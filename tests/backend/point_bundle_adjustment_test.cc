@@ -7,6 +7,7 @@
 
 #include "monotag/backend/point_bundle_adjustment.h"
 #include "monotag/backend/point_reprojection_error.h"
+#include "jacobian_check.h"
 
 namespace monotag {
 namespace {
@@ -18,27 +19,7 @@ TEST(PointReprojectionError, JacobiansMatchNumericDifferences) {
       PointReprojectionError<RadTanModel>::Create(Eigen::Vector2d(330, 250), params.data(), camera.max_radius2(), 1.2));
   const Eigen::Quaterniond q(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, -1, 2).normalized()));
   double camera_q[4] = {q.x(), q.y(), q.z(), q.w()}, camera_t[3] = {0.1, -0.2, 1.5}, point[3] = {0.3, 0.2, 0.8};
-  double* blocks[3] = {camera_q, camera_t, point};
-  const int sizes[3] = {4, 3, 3};
-  double residual[2], j0[8], j1[6], j2[6];
-  double* jacobians[3] = {j0, j1, j2};
-  ASSERT_TRUE(cost->Evaluate(blocks, residual, jacobians));
-  for (int b = 0; b < 3; ++b) {
-    for (int p = 0; p < sizes[b]; ++p) {
-      constexpr double kStep = 1e-7;
-      const double saved = blocks[b][p];
-      double plus[2], minus[2];
-      blocks[b][p] = saved + kStep;
-      ASSERT_TRUE(cost->Evaluate(blocks, plus, nullptr));
-      blocks[b][p] = saved - kStep;
-      ASSERT_TRUE(cost->Evaluate(blocks, minus, nullptr));
-      blocks[b][p] = saved;
-      for (int r = 0; r < 2; ++r) {
-        const double numeric = (plus[r] - minus[r]) / (2 * kStep);
-        EXPECT_NEAR(jacobians[b][r * sizes[b] + p], numeric, 1e-4 * (1 + std::abs(numeric)));
-      }
-    }
-  }
+  ExpectJacobiansMatchNumeric(*cost, {camera_q, camera_t, point});
 }
 
 // Five cameras around a cloud: the first two fixed (the gauge), the rest and all points

@@ -87,6 +87,25 @@ void AddDesk(Scene* scene, const std::string& name, const Eigen::Vector3d& centr
   }
 }
 
+CameraWaypoint Waypoint(double t_s, const Eigen::Vector3d& position, const Eigen::Vector3d& look_at) {
+  CameraWaypoint w;
+  w.t_s = t_s;
+  w.position_m = position;
+  w.look_at_m = look_at;
+  return w;
+}
+
+// A scene with the common camera and seeds and nothing in it yet.
+Scene EmptyScene(const std::string& name, uint32_t seed) {
+  Scene scene;
+  scene.name = name;
+  scene.seed = seed;
+  scene.fps = 30.0;
+  scene.camera.hfov_deg = 70.0;
+  scene.jitter.seed = seed + 3;
+  return scene;
+}
+
 void AddDeskMarker(Scene* scene, int id, const Eigen::Vector3d& position, double yaw_deg,
                    double side_m = 0.048) {
   MarkerSpec marker;
@@ -113,14 +132,9 @@ std::vector<CameraWaypoint> DeskLoopPath(const Eigen::Vector3d& desk, double dur
 }
 
 Scene BaseDeskScene(const std::string& name, uint32_t seed, const std::string& texture_type) {
-  Scene scene;
-  scene.name = name;
-  scene.seed = seed;
-  scene.fps = 30.0;
-  scene.camera.hfov_deg = 70.0;
+  Scene scene = EmptyScene(name, seed);
   AddRoom(&scene, -2.5, 2.5, -2.5, 2.5, 2.7, texture_type);
   AddDesk(&scene, "desk", {0.0, 0.6, 0.75}, 0.0, 11, texture_type);
-  scene.jitter.seed = seed + 3;
   return scene;
 }
 
@@ -146,11 +160,7 @@ Scene NoMarkers(uint32_t seed) {
 
 // Two workstations never seen together: A on the north wall, B on the east wall 6 m away.
 Scene TwoStations(uint32_t seed) {
-  Scene scene;
-  scene.name = "two_stations";
-  scene.seed = seed;
-  scene.camera.hfov_deg = 70.0;
-  scene.jitter.seed = seed + 3;
+  Scene scene = EmptyScene("two_stations", seed);
   AddRoom(&scene, -2.0, 7.5, -2.0, 2.6, 2.7, "blocks");
   const Eigen::Vector3d a(0.0, 2.0, 0.75);   // desk A, facing south (camera looks north)
   const Eigen::Vector3d b(6.8, 0.0, 0.75);   // desk B, facing west (camera looks east)
@@ -163,25 +173,18 @@ Scene TwoStations(uint32_t seed) {
   const Eigen::Vector3d eye_a = a + Eigen::Vector3d(0.0, -0.5, 0.45);
   const Eigen::Vector3d eye_b = b + Eigen::Vector3d(-0.5, 0.0, 0.45);
   const Eigen::Vector3d up(0, 0, 1.55 - 0.75 - 0.45);
-  auto wp = [](double t, const Eigen::Vector3d& p, const Eigen::Vector3d& l) {
-    CameraWaypoint w;
-    w.t_s = t;
-    w.position_m = p;
-    w.look_at_m = l;
-    return w;
-  };
   scene.camera_path = {
-      wp(0.0, eye_a + Eigen::Vector3d(-0.1, 0, 0), a),
-      wp(2.0, eye_a + Eigen::Vector3d(0.12, 0.05, 0.02), a + Eigen::Vector3d(0.05, 0, 0)),
-      wp(3.5, eye_a + up * 0.5, a + Eigen::Vector3d(1.0, -0.3, 0.5)),
-      wp(5.0, Eigen::Vector3d(1.5, 0.8, 1.55), Eigen::Vector3d(5.0, 0.3, 1.3)),
-      wp(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
-      wp(9.5, eye_b, b),
-      wp(11.5, eye_b + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
-      wp(13.0, eye_b + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
-      wp(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
-      wp(18.0, eye_a + Eigen::Vector3d(0.1, 0, 0), a),
-      wp(20.0, eye_a + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),
+      Waypoint(0.0, eye_a + Eigen::Vector3d(-0.1, 0, 0), a),
+      Waypoint(2.0, eye_a + Eigen::Vector3d(0.12, 0.05, 0.02), a + Eigen::Vector3d(0.05, 0, 0)),
+      Waypoint(3.5, eye_a + up * 0.5, a + Eigen::Vector3d(1.0, -0.3, 0.5)),
+      Waypoint(5.0, Eigen::Vector3d(1.5, 0.8, 1.55), Eigen::Vector3d(5.0, 0.3, 1.3)),
+      Waypoint(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
+      Waypoint(9.5, eye_b, b),
+      Waypoint(11.5, eye_b + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
+      Waypoint(13.0, eye_b + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
+      Waypoint(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
+      Waypoint(18.0, eye_a + Eigen::Vector3d(0.1, 0, 0), a),
+      Waypoint(20.0, eye_a + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),
   };
   scene.frames = 600;
   return scene;
@@ -253,11 +256,7 @@ Scene WristDynamic(uint32_t seed) {
 // The camera recedes from and approaches a board of markers so that their projected
 // size sweeps ~12-150 px: the corner-accuracy benchmark and the renderer's exactness tests.
 Scene MarkerSizes(uint32_t seed) {
-  Scene scene;
-  scene.name = "marker_sizes";
-  scene.seed = seed;
-  scene.camera.hfov_deg = 70.0;
-  scene.jitter.seed = seed + 3;
+  Scene scene = EmptyScene("marker_sizes", seed);
   scene.jitter.rotation_deg = 0.2;
   AddRoom(&scene, -3, 3, -3, 3, 2.7, "blocks");
   AddDesk(&scene, "desk", {0.0, 0.6, 0.75}, 0.0, 11, "blocks");
@@ -266,16 +265,9 @@ Scene MarkerSizes(uint32_t seed) {
     for (int col = 0; col < 3; ++col)
       AddDeskMarker(&scene, id++, {-0.2 + 0.2 * col, 0.45 + 0.16 * row, 0.75}, 15.0 * (col - 1) + 5 * row,
                     row == 0 ? 0.048 : 0.03);
-  auto wp = [](double t, const Eigen::Vector3d& p, const Eigen::Vector3d& l) {
-    CameraWaypoint w;
-    w.t_s = t;
-    w.position_m = p;
-    w.look_at_m = l;
-    return w;
-  };
   const Eigen::Vector3d target(0.0, 0.53, 0.75);
-  scene.camera_path = {wp(0.0, {0.05, 0.25, 1.0}, target), wp(3.0, {-0.3, -0.6, 1.6}, target),
-                       wp(6.0, {0.2, -0.1, 1.05}, target), wp(8.0, {0.35, 0.15, 0.95}, target)};
+  scene.camera_path = {Waypoint(0.0, {0.05, 0.25, 1.0}, target), Waypoint(3.0, {-0.3, -0.6, 1.6}, target),
+                       Waypoint(6.0, {0.2, -0.1, 1.05}, target), Waypoint(8.0, {0.35, 0.15, 0.95}, target)};
   scene.frames = 240;
   return scene;
 }
