@@ -115,6 +115,14 @@ TEST(MarkerRun, RealArucoVideoGivesACoplanarSheet) {
               summary["frames"].get<int>(), plane_rms * 1000, summary["bundle"]["final_rms_px"].get<double>());
   EXPECT_LE(plane_rms, 0.002);
   EXPECT_GE(summary["valid_frames"].get<int>(), 0.95 * summary["frames_with_admitted_marker"].get<int>());
+
+  // A frame range keeps its input frames only, and a bad range is refused.
+  const std::string common = " --calib " + dir + "/intrinsics.yml --markers " + MONOTAG_SOURCE_DIR +
+                             "/data/aruco_single/markers.json --force";
+  const fs::path first = Temp("aruco_first");
+  ASSERT_EQ(Monotag("run " + dir + "/video.avi --frames 0:72 --out " + first.string() + common), 0);
+  EXPECT_EQ(ReadJson(first / "summary.json")["frames"], 72);
+  EXPECT_EQ(Monotag("run " + dir + "/video.avi --frames 9:3 --out " + Temp("bad_range").string() + common), 2);
 }
 
 }  // namespace

@@ -36,8 +36,24 @@ struct RunArgs {
   std::string calib;
   std::string markers;
   int threads = 0;
+  std::string frames;  // "A:B": only input frames A <= index < B
   bool force = false;
 };
+
+// "A:B", "A:" or ":B" -> [first, last); last = -1 for "to the end".
+std::pair<int64_t, int64_t> ParseFrameRange(const std::string& text) {
+  if (text.empty()) return {0, -1};
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) throw ConfigError("--frames '" + text + "': expected A:B");
+  try {
+    const int64_t first = colon == 0 ? 0 : std::stoll(text.substr(0, colon));
+    const int64_t last = colon + 1 == text.size() ? -1 : std::stoll(text.substr(colon + 1));
+    if (first < 0 || (last >= 0 && last <= first)) throw ConfigError("--frames '" + text + "': need 0 <= A < B");
+    return {first, last};
+  } catch (const std::logic_error&) {
+    throw ConfigError("--frames '" + text + "': expected whole numbers A:B");
+  }
+}
 
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
@@ -118,7 +134,10 @@ void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recordin
   RecordingFrame frame;
   int cache_hits = 0;
   const int64_t count = recording.frames->frame_count();
+  const auto [first_frame, end_frame] = ParseFrameRange(args.frames);
   while (recording.frames->Next(&frame)) {
+    if (frame.index < first_frame) continue;
+    if (end_frame >= 0 && frame.index >= end_frame) break;
     if (!camera) camera = recording.camera->ScaledTo(frame.image.width, frame.image.height);
     const std::string image_hash = ImageHash(frame.image);
     std::vector<AdmittedMarker> admitted;
@@ -158,10 +177,11 @@ void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recordin
     }
     frames.push_back(std::move(markers));
     records.push_back(std::move(record));
-    progress.Update(static_cast<int>(frame.index + 1), static_cast<int>(count));
+    progress.Update(static_cast<int>(frame.index + 1), static_cast<int>(end_frame >= 0 ? end_frame : count));
   }
   progress.Finish();
-  if (!camera) throw IoError("recording '" + args.input + "' has no frames");
+  if (!camera)
+    throw IoError("recording '" + args.input + "' has no frames" + (args.frames.empty() ? "" : " in " + args.frames));
   if (cache_hits > 0) Log()->info("run: {} of {} frames reused from the observation cache", cache_hits, records.size());
   const double detection_s = Seconds(start);
 
@@ -274,6 +294,7 @@ void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recordin
 }
 
 void RunRun(const RunArgs& args) {
+  ParseFrameRange(args.frames);  // a bad range is refused before anything is written
   RunConfig config = LoadRunConfig(args.config, args.sets, args.mode, args.detector, args.threads);
   if (config.mode != "markers")
     throw ConfigError("mode '" + config.mode + "' is not available in this build yet; use --mode markers");
@@ -312,6 +333,7 @@ void AddRunCommand(CLI::App* app) {
   cmd->add_option("--calib", args->calib, "Camera calibration (OpenCV YAML, JSON, EuRoC sensor.yaml)");
   cmd->add_option("--markers", args->markers, "Marker configuration (markers.json)");
   cmd->add_option("--threads", args->threads, "Worker threads")->check(CLI::Range(1, 64));
+  cmd->add_option("--frames", args->frames, "Only input frames A <= index < B (A:B, A: or :B)");
   cmd->add_flag("--force", args->force, "Replace an existing output folder");
   cmd->callback([args] { RunRun(*args); });
 }
