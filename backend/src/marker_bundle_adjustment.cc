@@ -40,8 +40,9 @@ double Rms(const Camera& camera, const std::vector<PoseBlock>& cameras, const st
   double sum = 0.0;
   int n = 0;
   for (const auto& o : observations) {
-    const double rms = MarkerObservationRms(camera, cameras[o.camera].ToRigid(), markers[o.marker].ToRigid(),
-                                            side_m[o.marker], o.corners_px);
+    const double side = o.member_side_m > 0 ? o.member_side_m : side_m[o.marker];
+    const double rms = MarkerObservationRms(camera, cameras[o.camera].ToRigid(), markers[o.marker].ToRigid() * o.slot_from_marker,
+                                            side, o.corners_px);
     if (per_observation) per_observation->push_back(rms);
     if (std::isfinite(rms)) {
       sum += rms * rms;
@@ -66,6 +67,12 @@ double MarkerObservationRms(const Camera& camera, const Rigid3d& camera_from_wor
   return std::sqrt(sum / 4.0);
 }
 
+std::array<Eigen::Vector3d, 4> ObservedCornersInSlot(const MarkerCornerObservation& observation, double slot_side_m) {
+  auto corners = Corners(observation.member_side_m > 0 ? observation.member_side_m : slot_side_m);
+  for (auto& c : corners) c = observation.slot_from_marker * c;
+  return corners;
+}
+
 MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>* camera_from_world,
                                       std::vector<Rigid3d>* world_from_marker, const std::vector<double>& side_m,
                                       const std::vector<bool>& camera_fixed, const std::vector<bool>& marker_fixed,
@@ -88,7 +95,7 @@ MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>
   // Huber in pixels: residuals are in sigma units, so the threshold is huber / sigma.
   const double huber = options.huber_px / options.sigma_px;
   for (const MarkerCornerObservation& o : observations) {
-    const auto corners = Corners(side_m[o.marker]);
+    const auto corners = ObservedCornersInSlot(o, side_m[o.marker]);
     for (int k = 0; k < 4; ++k) {
       ceres::LossFunction* loss = new ceres::ScaledLoss(new ceres::HuberLoss(huber), o.weight * o.weight,
                                                         ceres::TAKE_OWNERSHIP);

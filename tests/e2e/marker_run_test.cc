@@ -11,6 +11,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "monotag/core/file_io.h"
+#include "monotag/core/json_geometry.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/eval/evaluate.h"
 
@@ -76,6 +77,41 @@ TEST(MarkerRun, DeskLoopIsMetricToMillimetresAndDeterministic) {
   const double estimated = (centre(markers[0]) - centre(markers[1])).norm();
   const double truth = (centre(gt["markers"][0]) - centre(gt["markers"][1])).norm();
   EXPECT_NEAR(estimated, truth, 0.001);
+}
+
+// Two desk markers declared as one rigid board with their true layout: the map keeps the
+// layout exactly, and the trajectory stays metric.
+TEST(MarkerRun, RigidBoardKeepsItsLayout) {
+  const fs::path rec = Temp("board_rec"), out = Temp("board_out");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 40 --out " + rec.string() + " --force"), 0);
+  const nlohmann::json gt = ReadJson(rec / "gt" / "markers.json");
+  const Rigid3d world_from_0 = PoseFromJson(gt["markers"][0]["world_from_marker"], "gt");
+  const Rigid3d world_from_1 = PoseFromJson(gt["markers"][1]["world_from_marker"], "gt");
+  const nlohmann::json layout = {
+      {"schema", "monotag.board/1"},
+      {"name", "desk"},
+      {"markers",
+       {{{"id", 0}, {"side_m", 0.048}, {"board_from_marker", PoseToJson(Rigid3d())}},
+        {{"id", 1}, {"side_m", 0.048}, {"board_from_marker", PoseToJson(world_from_0.Inverse() * world_from_1)}}}}};
+  WriteFileAtomically((rec / "desk_board.json").string(), layout.dump());
+  WriteFileAtomically((rec / "board_markers.json").string(),
+                      nlohmann::json({{"schema", "monotag.markers/1"}, {"dictionary", "DICT_4X4_50"},
+                                      {"boards", {{{"name", "desk"}, {"layout", "desk_board.json"}}}}})
+                          .dump());
+  ASSERT_EQ(Monotag("run " + rec.string() + " --markers " + (rec / "board_markers.json").string() + " --out " +
+                    out.string() + " --force"),
+            0);
+  const nlohmann::json map_json = ReadJson(out / "marker_map.json");
+  const auto& markers = map_json["maps"][0]["markers"];
+  ASSERT_EQ(markers.size(), 2u);
+  const Rigid3d m0 = PoseFromJson(markers[0]["world_from_marker"], "m0");
+  const Rigid3d m1 = PoseFromJson(markers[1]["world_from_marker"], "m1");
+  const Rigid3d estimated = m0.Inverse() * m1, truth = world_from_0.Inverse() * world_from_1;
+  EXPECT_LT((estimated.translation - truth.translation).norm(), 1e-6);
+  EXPECT_LT(RotationAngleBetween(estimated.rotation, truth.rotation), 1e-6);
+  const eval::EvalReport report =
+      eval::Evaluate(eval::ReadEstimate(out.string()), ReadTumTrajectory((rec / "gt" / "camera.tum").string()), {});
+  EXPECT_LE(report.maps[0].ate_rmse_m, 0.005);
 }
 
 TEST(MarkerRun, RefusesToOverwriteAndExplainsBadInput) {

@@ -186,7 +186,8 @@ void RunMarkers(const RunArgs& args, const RunConfig& config, Recording recordin
   const double detection_s = Seconds(start);
 
   const auto reconstruction_start = Clock::now();
-  const MarkerReconstruction result = ReconstructFromMarkers(*camera, frames, config.reconstruction);
+  const MarkerReconstruction result =
+      ReconstructFromMarkers(*camera, frames, config.reconstruction, marker_config.boards);
   const double reconstruction_s = Seconds(reconstruction_start);
 
   const auto export_start = Clock::now();

@@ -111,7 +111,8 @@ FrameEstimate EstimateFrame(const Camera& camera, const FrameMarkers& frame, con
 }  // namespace
 
 MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vector<FrameMarkers>& frames,
-                                            const MarkerReconstructionOptions& options) {
+                                            const MarkerReconstructionOptions& options,
+                                            const std::vector<RigidMarkerGroup>& boards) {
   MarkerReconstruction out;
 
   // 1. Pairwise samples and per-marker bookkeeping (first sighting, resolved count, side).
@@ -159,6 +160,21 @@ MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vec
       if (Agree(list[best], s, options)) inliers.push_back(s);
     if (static_cast<int>(inliers.size()) >= options.min_pair_support)
       edges.push_back({pair.first, pair.second, static_cast<int>(inliers.size()), AverageRigid(inliers)});
+  }
+
+  // A board's layout is exact: its members are joined first, by their declared poses.
+  constexpr int kLayoutSupport = 1 << 30;
+  std::map<int, std::pair<int, Rigid3d>> board_of;  // member -> (board index, board_from_marker)
+  for (size_t b = 0; b < boards.size(); ++b)
+    for (const LayoutMarker& m : boards[b].markers) board_of[m.id] = {static_cast<int>(b), m.group_from_marker};
+  for (const RigidMarkerGroup& board : boards) {
+    std::vector<const LayoutMarker*> seen;
+    for (const LayoutMarker& m : board.markers)
+      if (first_seen.count(m.id)) seen.push_back(&m);
+    std::sort(seen.begin(), seen.end(), [](const auto* x, const auto* y) { return x->id < y->id; });
+    for (size_t i = 1; i < seen.size(); ++i)
+      edges.push_back({seen[0]->id, seen[i]->id, kLayoutSupport,
+                       seen[0]->group_from_marker.Inverse() * seen[i]->group_from_marker});
   }
 
   // 3. Maximum spanning tree by support; components become maps.
@@ -215,16 +231,30 @@ MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vec
   std::vector<FrameEstimate> initial;
   initial.reserve(frames.size());
   for (const FrameMarkers& frame : frames) initial.push_back(EstimateFrame(camera, frame, out.maps, options));
+  // Parameter slots: one per plain marker, one per board (its members keep their layout).
   std::map<int, int> marker_slot;
-  std::vector<Rigid3d> world_from_marker;
+  std::map<int, int> board_slot;  // board index -> slot
+  std::vector<Rigid3d> world_from_marker;  // per slot: world_from_marker or world_from_board
   std::vector<double> sides;
   std::vector<bool> marker_fixed;
   for (const ReconstructedMap& map : out.maps) {
     for (const auto& [id, pose] : map.world_from_marker) {
-      marker_slot[id] = static_cast<int>(world_from_marker.size());
-      world_from_marker.push_back(pose);
-      sides.push_back(map.side_m.at(id));
-      marker_fixed.push_back(id == map.root_marker);
+      const auto board = board_of.find(id);
+      if (board == board_of.end()) {
+        marker_slot[id] = static_cast<int>(world_from_marker.size());
+        world_from_marker.push_back(pose);
+        sides.push_back(map.side_m.at(id));
+        marker_fixed.push_back(id == map.root_marker);
+        continue;
+      }
+      auto [it, inserted] = board_slot.emplace(board->second.first, static_cast<int>(world_from_marker.size()));
+      if (inserted) {
+        world_from_marker.push_back(pose * board->second.second.Inverse());
+        sides.push_back(map.side_m.at(id));
+        marker_fixed.push_back(false);
+      }
+      marker_slot[id] = it->second;
+      if (id == map.root_marker) marker_fixed[it->second] = true;
     }
   }
   std::vector<Rigid3d> camera_from_world;
@@ -238,6 +268,10 @@ MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vec
       o.camera = slot;
       o.marker = marker_slot.at(m->detection.id);
       o.corners_px = m->detection.corners_px;
+      if (const auto board = board_of.find(m->detection.id); board != board_of.end()) {
+        o.slot_from_marker = board->second.second;
+        o.member_side_m = m->side_m;
+      }
       observations.push_back(o);
     }
   }
@@ -246,8 +280,13 @@ MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vec
                                    std::vector<bool>(camera_from_world.size(), false), marker_fixed, observations,
                                    options.bundle);
     if (out.bundle.usable) {
-      for (ReconstructedMap& map : out.maps)
-        for (auto& [id, pose] : map.world_from_marker) pose = world_from_marker[marker_slot.at(id)];
+      for (ReconstructedMap& map : out.maps) {
+        for (auto& [id, pose] : map.world_from_marker) {
+          const auto board = board_of.find(id);
+          pose = world_from_marker[marker_slot.at(id)] *
+                 (board == board_of.end() ? Rigid3d() : board->second.second);
+        }
+      }
       ++out.map_revision;
       out.events.push_back({"marker_layout_ba", -1, 0, "", out.bundle.brief});
     }

@@ -15,9 +15,13 @@ namespace monotag {
 
 struct MarkerCornerObservation {
   int camera = 0;  // index into camera_from_world
-  int marker = 0;  // index into world_from_marker / side_m
+  int marker = 0;  // index into world_from_marker / side_m: a marker, or a rigid board
   std::array<Eigen::Vector2d, 4> corners_px;
   double weight = 1.0;  // scales the residual (assist-only evidence uses 0.05)
+  // For a member of a rigid board whose pose is the parameter: the member's pose in the
+  // board frame and its side (0: the slot's own side_m, for a plain marker).
+  Rigid3d slot_from_marker;
+  double member_side_m = 0.0;
 };
 
 struct MarkerBundleOptions {
@@ -45,5 +49,8 @@ MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>
 // Corner reprojection RMS of one observation for given poses (infinity if not projectable).
 double MarkerObservationRms(const Camera& camera, const Rigid3d& camera_from_world, const Rigid3d& world_from_marker,
                             double side_m, const std::array<Eigen::Vector2d, 4>& corners_px);
+
+// The four corners of an observation in its slot's frame.
+std::array<Eigen::Vector3d, 4> ObservedCornersInSlot(const MarkerCornerObservation& observation, double slot_side_m);
 
 }  // namespace monotag

@@ -7,6 +7,7 @@
 //  3. per frame, a joint PnP over the map's admitted markers, RANSAC over markers and their
 //     IPPE branches: the layout resolves branches that one marker alone cannot;
 //  4. a Ceres bundle adjustment over marker and camera poses (sides fixed, root fixed);
+//     the members of a declared rigid board share one pose parameter and keep their layout;
 //  5. final per-frame poses; frames without enough evidence stay invalid, with a reason.
 
 #include <map>
@@ -18,6 +19,7 @@
 #include "monotag/core/rigid3.h"
 #include "monotag/core/time.h"
 #include "monotag/frontend/marker_admission.h"
+#include "monotag/frontend/marker_config.h"
 
 namespace monotag {
 
@@ -71,6 +73,7 @@ struct MarkerReconstruction {
 };
 
 MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vector<FrameMarkers>& frames,
-                                            const MarkerReconstructionOptions& options);
+                                            const MarkerReconstructionOptions& options,
+                                            const std::vector<RigidMarkerGroup>& boards = {});
 
 }  // namespace monotag
