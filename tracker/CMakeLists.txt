@@ -2,6 +2,7 @@
 # visual SLAM tracker, local mapping, loops and the Atlas land here next.
 add_library(monotag_tracker
   src/marker_reconstruction.cc
+  src/frame_tracker.cc
   src/rigid_group_pose.cc
   src/two_view_initializer.cc
 )

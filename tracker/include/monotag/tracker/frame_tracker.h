@@ -1,0 +1,38 @@
+#pragma once
+// Tracking one frame against a map (the core of the tracker's per-frame step): map points
+// are projected with a predicted pose, matched by projection within an octave-aware window,
+// and the pose is refined by pose-only bundle adjustment in rounds that drop chi-square
+// outliers (5.991, 2 dof at 95 %), as ORB-SLAM does. The tracker decides what a failure
+// means (relocalise, new map); this only reports it.
+
+#include <string>
+#include <vector>
+
+#include "monotag/core/camera.h"
+#include "monotag/core/map.h"
+#include "monotag/frontend/orb_extractor.h"
+
+namespace monotag {
+
+struct FrameTrackingOptions {
+  double search_radius_px = 15.0;  // at octave 0, around the predicted projection
+  double scale_factor = 1.2;
+  int min_inliers = 30;
+  int rounds = 4;
+  double chi2_threshold = 5.991;
+};
+
+struct FrameTrackingResult {
+  bool ok = false;
+  std::string reason;  // "ok", "too_few_matches", "too_few_inliers"
+  Rigid3d camera_from_world;
+  int matches = 0;
+  int inliers = 0;
+  std::vector<std::pair<int, MapPointId>> inlier_matches;  // keypoint index -> map point
+};
+
+FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
+                               const OrbFeatures& features, const Rigid3d& predicted_camera_from_world,
+                               const FrameTrackingOptions& options = {});
+
+}  // namespace monotag

@@ -1,0 +1,86 @@
+#include "monotag/tracker/frame_tracker.h"
+
+#include <cmath>
+
+#include "monotag/backend/point_bundle_adjustment.h"
+#include "monotag/frontend/orb_matcher.h"
+
+namespace monotag {
+
+FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
+                               const OrbFeatures& features, const Rigid3d& predicted_camera_from_world,
+                               const FrameTrackingOptions& options) {
+  FrameTrackingResult result;
+  result.camera_from_world = predicted_camera_from_world;
+  const Eigen::Vector3d predicted_centre = predicted_camera_from_world.Inverse().translation;
+
+  std::vector<ProjectedPoint> projected;
+  std::vector<MapPointId> projected_ids;
+  for (const MapPointId id : candidates) {
+    const MapPoint& point = map.map_point(id);
+    const auto pixel = camera.Project(predicted_camera_from_world * point.position_world);
+    if (!pixel || !camera.IsInImage(*pixel)) continue;
+    // Scale prediction: the point's octave in its reference keyframe, shifted by the change
+    // of distance (one octave per factor 1.2).
+    int octave = 0;
+    if (map.HasKeyFrame(point.reference) && point.observations.count(point.reference)) {
+      const KeyFrame& reference = map.keyframe(point.reference);
+      const double reference_distance =
+          (point.position_world - reference.camera_from_world.Inverse().translation).norm();
+      const double distance = (point.position_world - predicted_centre).norm();
+      const int reference_octave = reference.keypoints[point.observations.at(point.reference)].octave;
+      octave = reference_octave + static_cast<int>(std::lround(std::log(reference_distance / distance) /
+                                                                std::log(options.scale_factor)));
+      octave = std::max(0, octave);
+    }
+    projected.push_back({*pixel, octave, point.descriptor});
+    projected_ids.push_back(id);
+  }
+  ProjectionMatchOptions match_options;
+  match_options.radius_px = options.search_radius_px;
+  match_options.scale_factor = options.scale_factor;
+  const std::vector<DescriptorMatch> matches =
+      MatchByProjection(features.keypoints, features.descriptors, projected, match_options);
+  result.matches = static_cast<int>(matches.size());
+  if (result.matches < options.min_inliers) {
+    result.reason = "too_few_matches";
+    return result;
+  }
+
+  // Pose-only rounds: solve, drop chi-square outliers, solve again on the rest.
+  std::vector<Eigen::Vector3d> points;
+  std::vector<PointObservation> all;
+  for (const DescriptorMatch& m : matches) {
+    const OrbKeypoint& k = features.keypoints[m.second];
+    all.push_back({0, static_cast<int>(points.size()), k.pixel, std::pow(options.scale_factor, k.octave)});
+    points.push_back(map.map_point(projected_ids[m.first]).position_world);
+  }
+  std::vector<bool> inlier(all.size(), true);
+  std::vector<Rigid3d> cameras = {predicted_camera_from_world};
+  for (int round = 0; round < options.rounds; ++round) {
+    std::vector<PointObservation> used;
+    for (size_t i = 0; i < all.size(); ++i)
+      if (inlier[i]) used.push_back(all[i]);
+    if (static_cast<int>(used.size()) < options.min_inliers) break;
+    PointBundleOptions bundle;
+    bundle.max_iterations = 10;
+    SolvePointBundle(camera, &cameras, &points, {false}, std::vector<bool>(points.size(), true), used, bundle);
+    // Re-classify every match against the new pose, so early outliers can come back.
+    for (size_t i = 0; i < all.size(); ++i) {
+      const auto pixel = camera.Project(cameras[0] * points[all[i].point]);
+      const double chi2 = pixel ? (*pixel - all[i].pixel).squaredNorm() / (all[i].sigma_px * all[i].sigma_px) : 1e9;
+      inlier[i] = chi2 <= options.chi2_threshold;
+    }
+  }
+  result.camera_from_world = cameras[0];
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (!inlier[i]) continue;
+    result.inlier_matches.push_back({matches[i].second, projected_ids[matches[i].first]});
+  }
+  result.inliers = static_cast<int>(result.inlier_matches.size());
+  result.ok = result.inliers >= options.min_inliers;
+  result.reason = result.ok ? "ok" : "too_few_inliers";
+  return result;
+}
+
+}  // namespace monotag
