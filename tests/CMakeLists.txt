@@ -50,5 +50,5 @@ target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monota
 add_dependencies(e2e_test monotag)
 
 monotag_add_test(tracker_test
-  SOURCES tracker/rigid_group_pose_test.cc tracker/two_view_initializer_test.cc tracker/frame_tracker_test.cc
+  SOURCES tracker/rigid_group_pose_test.cc tracker/two_view_initializer_test.cc tracker/frame_tracker_test.cc tracker/local_mapping_test.cc
   LIBS monotag::tracker monotag::plugins monotag::synth)

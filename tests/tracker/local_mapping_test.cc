@@ -1,0 +1,68 @@
+// Local mapping on rendered keyframes with true poses: triangulated points land on the true
+// surfaces, and local BA pulls a perturbed keyframe back.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "monotag/frontend/orb_extractor.h"
+#include "monotag/synth/renderer.h"
+#include "monotag/synth/scenarios.h"
+#include "monotag/tracker/local_mapping.h"
+
+namespace monotag {
+namespace {
+
+struct Fixture {
+  synth::Scene scene = synth::MakeScenario("no_markers", 3);
+  std::unique_ptr<synth::Renderer> renderer = std::make_unique<synth::Renderer>(scene, 2);
+  Map map{MapId(0)};
+
+  KeyFrameId AddKeyFrame(int frame) {
+    const OrbFeatures features = OrbExtractor().Extract(renderer->Render(frame), nullptr, &renderer->camera());
+    KeyFrame kf;
+    kf.frame = FrameId(frame);
+    kf.camera_from_world = renderer->Truth(frame).world_from_camera.Inverse();
+    for (size_t i = 0; i < features.keypoints.size(); ++i)
+      kf.keypoints.push_back({features.keypoints[i].pixel, features.bearings[i], features.keypoints[i].octave,
+                              features.keypoints[i].angle_rad, features.descriptors[i]});
+    return map.AddKeyFrame(kf);
+  }
+};
+
+TEST(LocalMapping, TriangulatesOntoTheTrueSurfacesAndRefines) {
+  Fixture f;
+  const KeyFrameId a = f.AddKeyFrame(20);
+  const KeyFrameId b = f.AddKeyFrame(32);
+  const int created = TriangulateNewPoints(f.renderer->camera(), &f.map, b, {a});
+  std::vector<double> errors;
+  const Rigid3d world_from_b = f.map.keyframe(b).camera_from_world.Inverse();
+  for (const auto& [id, point] : f.map.map_points()) {
+    const int index = point.observations.at(b);
+    const synth::ProbeHit hit = f.renderer->Probe(32, f.map.keyframe(b).keypoints[index].pixel);
+    if (hit.primitive < 0) continue;
+    const Eigen::Vector3d truth = world_from_b * (f.map.keyframe(b).keypoints[index].bearing * hit.depth_m);
+    errors.push_back((point.position_world - truth).norm());
+  }
+  std::sort(errors.begin(), errors.end());
+  ASSERT_FALSE(errors.empty());
+  std::printf("triangulated %d points, median error %.2f mm, p90 %.2f mm\n", created, 1000 * errors[errors.size() / 2],
+              1000 * errors[errors.size() * 9 / 10]);
+  EXPECT_GE(created, 200);
+  EXPECT_LT(errors[errors.size() / 2], 0.01);
+  EXPECT_EQ(f.map.keyframe(a).covisibility.at(b), created);
+
+  // Perturb the second keyframe by 1 cm; local BA (first keyframe = gauge) brings it back.
+  const Rigid3d truth_b = f.map.keyframe(b).camera_from_world;
+  f.map.mutable_keyframe(b).camera_from_world =
+      Rigid3d(truth_b.rotation, truth_b.translation + Eigen::Vector3d(0.01, -0.005, 0.003));
+  const LocalBundleResult result = LocalBundleAdjustment(f.renderer->camera(), &f.map, b);
+  EXPECT_EQ(result.free_keyframes, 1);
+  const double error = (f.map.keyframe(b).camera_from_world.Inverse().translation - truth_b.Inverse().translation).norm();
+  std::printf("local BA: %d points, removed %d observations, keyframe error %.2f mm\n", result.points,
+              result.removed_observations, error * 1000);
+  EXPECT_LT(error, 0.003);
+  EXPECT_EQ(f.map.keyframe(a).camera_from_world.translation, f.renderer->Truth(20).world_from_camera.Inverse().translation);
+}
+
+}  // namespace
+}  // namespace monotag

@@ -1,0 +1,149 @@
+#include "monotag/tracker/local_mapping.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "monotag/frontend/orb_matcher.h"
+
+namespace monotag {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+double Chi2(const Camera& camera, const Rigid3d& camera_from_world, const Eigen::Vector3d& point,
+            const KeyPointObservation& k, double scale_factor) {
+  const auto pixel = camera.Project(camera_from_world * point);
+  if (!pixel) return 1e9;
+  const double sigma = std::pow(scale_factor, k.octave);
+  return (*pixel - k.pixel).squaredNorm() / (sigma * sigma);
+}
+
+}  // namespace
+
+int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, const std::vector<KeyFrameId>& neighbours,
+                         const TriangulationOptions& options) {
+  int created = 0;
+  for (const KeyFrameId other : neighbours) {
+    const KeyFrame& a = map->keyframe(keyframe);
+    const KeyFrame& b = map->keyframe(other);
+    // Free keypoints only: those without a map point yet.
+    std::vector<int> free_a, free_b;
+    std::vector<OrbDescriptor> descriptors_a, descriptors_b;
+    std::vector<Eigen::Vector3d> bearings_a, bearings_b;
+    for (int i = 0; i < static_cast<int>(a.keypoints.size()); ++i) {
+      if (a.point_of_keypoint[i].valid()) continue;
+      free_a.push_back(i);
+      descriptors_a.push_back(a.keypoints[i].descriptor);
+      bearings_a.push_back(a.keypoints[i].bearing);
+    }
+    for (int i = 0; i < static_cast<int>(b.keypoints.size()); ++i) {
+      if (b.point_of_keypoint[i].valid()) continue;
+      free_b.push_back(i);
+      descriptors_b.push_back(b.keypoints[i].descriptor);
+      bearings_b.push_back(b.keypoints[i].bearing);
+    }
+    const Rigid3d b_from_a = b.camera_from_world * a.camera_from_world.Inverse();
+    if (b_from_a.translation.norm() < 1e-9) continue;
+    const std::vector<DescriptorMatch> matches =
+        MatchEpipolar(descriptors_a, bearings_a, descriptors_b, bearings_b, b_from_a);
+    const Rigid3d world_from_a = a.camera_from_world.Inverse();
+    const Eigen::Vector3d centre_b_in_a = b_from_a.Inverse().translation;
+    // Collect first, then write: the references above stay valid while matching.
+    std::vector<std::pair<std::pair<int, int>, Eigen::Vector3d>> accepted;
+    for (const DescriptorMatch& m : matches) {
+      const KeyPointObservation& ka = a.keypoints[free_a[m.first]];
+      const KeyPointObservation& kb = b.keypoints[free_b[m.second]];
+      // Midpoint of the closest approach of the two rays, in frame a.
+      const Eigen::Vector3d d1 = ka.bearing, d2 = b_from_a.rotation.conjugate() * kb.bearing;
+      Eigen::Matrix2d lhs;
+      lhs << d1.dot(d1), -d1.dot(d2), d1.dot(d2), -d2.dot(d2);
+      if (std::abs(lhs.determinant()) < 1e-12) continue;
+      const Eigen::Vector2d s = lhs.inverse() * Eigen::Vector2d(d1.dot(centre_b_in_a), d2.dot(centre_b_in_a));
+      if (s(0) <= 0 || s(1) <= 0) continue;
+      const Eigen::Vector3d point_a = 0.5 * (s(0) * d1 + centre_b_in_a + s(1) * d2);
+      const double parallax = std::acos(std::clamp(d1.dot(d2), -1.0, 1.0)) * kRadToDeg;
+      if (parallax < options.min_parallax_deg) continue;
+      const Eigen::Vector3d world = world_from_a * point_a;
+      if (Chi2(camera, a.camera_from_world, world, ka, options.scale_factor) > options.max_reprojection_chi2 ||
+          Chi2(camera, b.camera_from_world, world, kb, options.scale_factor) > options.max_reprojection_chi2)
+        continue;
+      accepted.push_back({{free_a[m.first], free_b[m.second]}, world});
+    }
+    for (const auto& [indices, world] : accepted) {
+      const OrbDescriptor descriptor = map->keyframe(keyframe).keypoints[indices.first].descriptor;
+      const MapPointId point = map->AddMapPoint(world, descriptor, keyframe);
+      map->AddObservation(keyframe, indices.first, point);
+      map->AddObservation(other, indices.second, point);
+      ++created;
+    }
+  }
+  map->UpdateConnections(keyframe);
+  for (const KeyFrameId other : neighbours) map->UpdateConnections(other);
+  return created;
+}
+
+LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
+                                        const LocalBundleOptions& options) {
+  LocalBundleResult result;
+  const KeyFrameId gauge = map->keyframes().begin()->first;
+  std::vector<KeyFrameId> local = {keyframe};
+  for (const KeyFrameId k : map->CovisibleKeyFrames(keyframe)) local.push_back(k);
+  std::set<MapPointId> local_points;
+  for (const KeyFrameId k : local)
+    for (const MapPointId p : map->keyframe(k).point_of_keypoint)
+      if (p.valid()) local_points.insert(p);
+  std::set<KeyFrameId> fixed;
+  for (const MapPointId p : local_points)
+    for (const auto& [k, index] : map->map_point(p).observations)
+      if (std::find(local.begin(), local.end(), k) == local.end()) fixed.insert(k);
+
+  std::vector<KeyFrameId> order = local;
+  order.insert(order.end(), fixed.begin(), fixed.end());
+  std::vector<Rigid3d> cameras;
+  std::vector<bool> camera_fixed;
+  std::map<KeyFrameId, int> slot;
+  for (const KeyFrameId k : order) {
+    slot[k] = static_cast<int>(cameras.size());
+    cameras.push_back(map->keyframe(k).camera_from_world);
+    camera_fixed.push_back(fixed.count(k) > 0 || k == gauge);
+  }
+  std::vector<Eigen::Vector3d> points;
+  std::vector<MapPointId> point_ids(local_points.begin(), local_points.end());
+  std::vector<PointObservation> observations;
+  std::vector<std::pair<KeyFrameId, MapPointId>> observation_keys;
+  for (size_t i = 0; i < point_ids.size(); ++i) {
+    const MapPoint& p = map->map_point(point_ids[i]);
+    points.push_back(p.position_world);
+    for (const auto& [k, index] : p.observations) {
+      const KeyPointObservation& kp = map->keyframe(k).keypoints[index];
+      observations.push_back({slot.at(k), static_cast<int>(i), kp.pixel, std::pow(1.2, kp.octave)});
+      observation_keys.push_back({k, point_ids[i]});
+    }
+  }
+  const PointBundleSummary summary =
+      SolvePointBundle(camera, &cameras, &points, camera_fixed, std::vector<bool>(points.size(), false), observations,
+                       options.bundle);
+  if (!summary.usable) return result;
+  for (const KeyFrameId k : local) {
+    if (k == gauge) continue;
+    map->mutable_keyframe(k).camera_from_world = cameras[slot.at(k)];
+    ++result.free_keyframes;
+  }
+  result.fixed_keyframes = static_cast<int>(fixed.size());
+  for (size_t i = 0; i < point_ids.size(); ++i) map->mutable_map_point(point_ids[i]).position_world = points[i];
+  result.points = static_cast<int>(point_ids.size());
+  // The solver reports; the tracker (here) edits structure: drop outlier observations.
+  for (size_t i = 0; i < observation_keys.size(); ++i) {
+    if (summary.chi2[i] <= options.chi2_threshold) continue;
+    map->RemoveObservation(observation_keys[i].first, observation_keys[i].second);
+    ++result.removed_observations;
+  }
+  for (const MapPointId p : point_ids)
+    if (map->HasMapPoint(p) && map->map_point(p).observations.size() < 2) map->EraseMapPoint(p);
+  for (const KeyFrameId k : local) map->UpdateConnections(k);
+  map->BumpRevision();
+  return result;
+}
+
+}  // namespace monotag
