@@ -4,6 +4,7 @@ add_library(monotag_tracker
   src/marker_reconstruction.cc
   src/frame_tracker.cc
   src/local_mapping.cc
+  src/monocular_tracker.cc
   src/rigid_group_pose.cc
   src/two_view_initializer.cc
 )

@@ -1,0 +1,63 @@
+// End to end: `monotag run --mode orb` (monocular visual odometry, arbitrary scale).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "monotag/core/file_io.h"
+#include "monotag/core/trajectory.h"
+#include "monotag/eval/evaluate.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+
+int Monotag(const std::string& arguments) {
+  const std::string command = std::string(MONOTAG_BINARY) + " -v 0 " + arguments + " > /dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+fs::path Temp(const std::string& name) { return fs::temp_directory_path() / ("monotag_orb_" + name); }
+
+TEST(OrbRun, DeskLoopShapeIsAccurateAndRunsAreByteIdentical) {
+  const fs::path rec = Temp("desk_rec"), out = Temp("desk_out"), again = Temp("desk_again");
+  ASSERT_EQ(Monotag("synth --scenario no_markers --frames 90 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(out.string()), truth, {});
+  ASSERT_GE(report.maps.size(), 1u);
+  const eval::MapReport& map = report.maps[0];
+  double length = 0.0;
+  for (size_t i = 1; i < truth.size(); ++i)
+    length += (truth[i].world_from_body.translation - truth[i - 1].world_from_body.translation).norm();
+  std::printf("no_markers orb: %d of 90 frames, Sim(3) ATE %.2f mm = %.3f %% of %.2f m\n", map.frames,
+              map.ate_rmse_m * 1000, 100 * map.ate_rmse_m / length, length);
+  EXPECT_EQ(map.align, "sim3");
+  EXPECT_LE(map.ate_rmse_m, 0.005 * length);  // issue 4: <= 0.5 % of the trajectory length
+  EXPECT_GE(map.frames, 0.95 * 90);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + again.string() + " --force"), 0);
+  EXPECT_TRUE(ReadTextFile((out / "frames.jsonl").string()) == ReadTextFile((again / "frames.jsonl").string()));
+  const std::string frames = ReadTextFile((out / "frames.jsonl").string());
+  const nlohmann::json first = nlohmann::json::parse(frames.substr(0, frames.find('\n')));
+  EXPECT_EQ(first["schema"], "monotag.frame/1");
+  EXPECT_EQ(std::count(frames.begin(), frames.end(), '\n'), 90);  // one record per input frame
+}
+
+// EuRoC V1_01's first 4.75 s: the camera moves < 4 mm. No parallax: no pose at all, and the
+// summary says why.
+TEST(OrbRun, StationaryEurocStartPublishesNoPose) {
+  const std::string path = std::string(MONOTAG_SHARED_DATA_DIR) + "/euroc_v101_micro";
+  if (!fs::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const fs::path out = Temp("euroc");
+  ASSERT_EQ(Monotag("run " + path + " --mode orb --out " + out.string() + " --force"), 0);
+  const nlohmann::json summary = nlohmann::json::parse(ReadTextFile((out / "summary.json").string()));
+  EXPECT_EQ(summary["frames"], 95);
+  EXPECT_EQ(summary["valid_frames"], 0);
+  EXPECT_NE(summary["no_pose_because"].get<std::string>().find("parallax"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace monotag

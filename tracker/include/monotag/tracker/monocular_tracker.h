@@ -1,0 +1,90 @@
+#pragma once
+// Monocular ORB visual odometry (arbitrary scale), frame by frame and deterministic:
+// two-view initialisation, tracking against the local map with a constant-velocity
+// prediction, keyframes on a schedule or when tracking thins out, triangulation and local
+// bundle adjustment on every keyframe, and a new map after a persistent loss. Relocalisation
+// and loop closure are not part of it yet. The tracker is the only writer of the Atlas.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "monotag/core/camera.h"
+#include "monotag/core/image.h"
+#include "monotag/core/map.h"
+#include "monotag/frontend/orb_extractor.h"
+#include "monotag/tracker/frame_tracker.h"
+#include "monotag/tracker/local_mapping.h"
+#include "monotag/tracker/two_view_initializer.h"
+
+namespace monotag {
+
+struct MonocularTrackerOptions {
+  OrbOptions orb;
+  TwoViewOptions initialization;
+  FrameTrackingOptions tracking;
+  TriangulationOptions triangulation;
+  LocalBundleOptions local_bundle;
+  int min_initialization_matches = 100;
+  int max_initialization_gap = 40;  // frames between the initialisation reference and now
+  int keyframe_interval = 8;        // frames
+  double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
+  int triangulation_neighbours = 6;
+  int max_lost_frames = 15;         // then the next initialisation starts a new map
+};
+
+struct TrackerEvent {
+  std::string type;  // initialization, new_map, keyframe, lost
+  int64_t frame = -1;
+  TimestampNs timestamp_ns = 0;
+  int map = -1;
+  std::string detail;
+};
+
+struct TrackedFrame {
+  int64_t frame = 0;
+  TimestampNs timestamp_ns = 0;
+  int map = -1;  // index in the Atlas, -1 when untracked
+  int inliers = 0;
+  std::string reason = "not_initialized";
+};
+
+class MonocularTracker {
+ public:
+  MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options);
+  void ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray);
+
+  const Atlas& atlas() const { return atlas_; }
+  const std::vector<TrackedFrame>& frames() const { return frames_; }
+  const std::vector<TrackerEvent>& events() const { return events_; }
+  // The frame's final camera_from_world through its reference keyframe, if tracked.
+  std::optional<Rigid3d> CameraFromWorld(const TrackedFrame& frame) const;
+
+ private:
+  struct PendingFrame {
+    int64_t frame;
+    TimestampNs timestamp_ns;
+    OrbFeatures features;
+  };
+  void TryInitialize(const PendingFrame& current, TrackedFrame* record);
+  void Track(const PendingFrame& current, TrackedFrame* record);
+  KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
+  std::vector<MapPointId> LocalPoints(const Map& map) const;
+
+  Camera camera_;
+  MonocularTrackerOptions options_;
+  OrbExtractor extractor_;
+  Atlas atlas_;
+  std::vector<TrackedFrame> frames_;
+  std::vector<TrackerEvent> events_;
+
+  bool tracking_ = false;
+  std::optional<PendingFrame> init_reference_;
+  KeyFrameId reference_keyframe_;
+  int reference_tracked_ = 0;
+  int frames_since_keyframe_ = 0;
+  int lost_frames_ = 0;
+  Rigid3d last_pose_, velocity_;
+};
+
+}  // namespace monotag
