@@ -9,15 +9,15 @@ work="${2:-/tmp/monotag_scenarios}"
 camera="${3:-pinhole}"
 monotag="${MONOTAG_BUILD_DIR:-$root/build}/tools/cli/monotag"
 mkdir -p "$work"
-echo "| scenario | camera | mode | frames | valid | maps | ATE RMSE mm (SE3) | ATE max mm | Sim3 scale | RPE 1s mm | run ms/frame |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| scenario | camera | mode | frames | valid | maps | align | ATE RMSE mm | ATE max mm | Sim3 scale | RPE 1s mm | run ms/frame |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 for scenario in desk_loop two_stations wrist_static wrist_dynamic low_texture no_markers; do
   rec="$work/$scenario-$camera"
   out="$work/$scenario-$camera-$mode"
   [ -d "$rec" ] || "$monotag" -v 0 synth --scenario "$scenario" --camera "$camera" --out "$rec"
   start=$(date +%s.%N)
   if ! "$monotag" -v 0 run "$rec" --mode "$mode" --out "$out" --force; then
-    echo "| $scenario | $camera | $mode | run failed | | | | | | | |"
+    echo "| $scenario | $camera | $mode | run failed | | | | | | | | |"
     continue
   fi
   end=$(date +%s.%N)
@@ -30,10 +30,10 @@ import json, sys
 scenario, camera, mode, frames, valid, start, end, path = sys.argv[1:]
 r = json.load(open(path)); p = r["primary"]
 ms = 1000 * (float(end) - float(start)) / int(frames)
-print(f"| {scenario} | {camera} | {mode} | {frames} | {int(valid)/int(frames):.3f} | {r['num_maps']} | "
+print(f"| {scenario} | {camera} | {mode} | {frames} | {int(valid)/int(frames):.3f} | {r['num_maps']} | {p['align']} | "
       f"{1000*p['ate_rmse_m']:.2f} | {1000*p['ate_max_m']:.2f} | {p['sim3_scale']:.4f} | {p['rpe_1s_trans_mm']:.2f} | {ms:.1f} |")
 PY
   else
-    echo "| $scenario | $camera | $mode | $frames | 0.000 | 0 | - | - | - | - | |"
+    echo "| $scenario | $camera | $mode | $frames | 0.000 | 0 | - | - | - | - | - | |"
   fi
 done
