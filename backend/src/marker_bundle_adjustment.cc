@@ -105,22 +105,8 @@ MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>
     camera_used[o.camera] = true;
     marker_used[o.marker] = true;
   }
-  for (size_t i = 0; i < cameras.size(); ++i) {
-    if (!camera_used[i]) continue;
-    problem.SetManifold(cameras[i].q, &quaternion_manifold);
-    if (camera_fixed[i]) {
-      problem.SetParameterBlockConstant(cameras[i].q);
-      problem.SetParameterBlockConstant(cameras[i].t);
-    }
-  }
-  for (size_t i = 0; i < markers.size(); ++i) {
-    if (!marker_used[i]) continue;
-    problem.SetManifold(markers[i].q, &quaternion_manifold);
-    if (marker_fixed[i]) {
-      problem.SetParameterBlockConstant(markers[i].q);
-      problem.SetParameterBlockConstant(markers[i].t);
-    }
-  }
+  internal::ConfigurePoseBlocks(&problem, &cameras, camera_used, camera_fixed, &quaternion_manifold);
+  internal::ConfigurePoseBlocks(&problem, &markers, marker_used, marker_fixed, &quaternion_manifold);
 
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::SPARSE_SCHUR;

@@ -55,14 +55,7 @@ PointBundleSummary SolvePointBundle(const Camera& camera, std::vector<Rigid3d>* 
     camera_used[o.camera] = true;
     point_used[o.point] = true;
   }
-  for (size_t i = 0; i < cameras.size(); ++i) {
-    if (!camera_used[i]) continue;
-    problem.SetManifold(cameras[i].q, &quaternion_manifold);
-    if (camera_fixed[i]) {
-      problem.SetParameterBlockConstant(cameras[i].q);
-      problem.SetParameterBlockConstant(cameras[i].t);
-    }
-  }
+  internal::ConfigurePoseBlocks(&problem, &cameras, camera_used, camera_fixed, &quaternion_manifold);
   for (size_t i = 0; i < point_blocks.size(); ++i)
     if (point_used[i] && point_fixed[i]) problem.SetParameterBlockConstant(point_blocks[i].data());
 

@@ -2,6 +2,10 @@
 // A rigid pose as Ceres parameter blocks at a stable address: Eigen quaternion (x y z w)
 // and translation. Private to the backend's solvers.
 
+#include <ceres/ceres.h>
+
+#include <vector>
+
 #include "monotag/core/rigid3.h"
 
 namespace monotag::internal {
@@ -19,5 +23,19 @@ struct PoseBlock {
   }
   Rigid3d ToRigid() const { return Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]), Eigen::Vector3d(t[0], t[1], t[2])); }
 };
+
+// Gives the used pose blocks their quaternion manifold and holds the fixed ones constant.
+inline void ConfigurePoseBlocks(ceres::Problem* problem, std::vector<PoseBlock>* blocks, const std::vector<bool>& used,
+                                const std::vector<bool>& fixed, ceres::Manifold* quaternion_manifold) {
+  for (size_t i = 0; i < blocks->size(); ++i) {
+    if (!used[i]) continue;
+    PoseBlock& block = (*blocks)[i];
+    problem->SetManifold(block.q, quaternion_manifold);
+    if (fixed[i]) {
+      problem->SetParameterBlockConstant(block.q);
+      problem->SetParameterBlockConstant(block.t);
+    }
+  }
+}
 
 }  // namespace monotag::internal
