@@ -122,7 +122,7 @@ TEST(MarkerRun, RefusesToOverwriteAndExplainsBadInput) {
   WriteFileAtomically((out / "keep.txt").string(), "x");
   EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string()), 3);
   EXPECT_TRUE(fs::exists(out / "keep.txt"));
-  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_mode").string() + " --mode orb --force"), 2);
+  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_mode").string() + " --mode full --force"), 2);
   EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_set").string() + " --set aruco.nonsense=1 --force"), 2);
   EXPECT_EQ(Monotag("run /nonexistent/recording --out " + Temp("missing").string() + " --force"), 3);
   EXPECT_EQ(Monotag("run"), 2);
