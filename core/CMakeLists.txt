@@ -2,7 +2,6 @@
 add_library(monotag_core
   src/alignment.cc
   src/camera.cc
-  src/descriptor.cc
   src/errors.cc
   src/file_io.cc
   src/json_geometry.cc

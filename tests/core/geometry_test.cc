@@ -133,3 +133,24 @@ TEST(Time, SecondsRoundTripToNanoseconds) {
 
 }  // namespace
 }  // namespace monotag
+
+#include "monotag/core/descriptor.h"
+
+namespace monotag {
+namespace {
+
+TEST(Descriptor, HammingDistanceCountsDifferingBits) {
+  OrbDescriptor a{}, b{};
+  EXPECT_EQ(HammingDistance(a, b), 0);
+  b[0] = 0xff;
+  b[31] = 0x81;
+  EXPECT_EQ(HammingDistance(a, b), 10);
+  a.fill(0xff);
+  b.fill(0x00);
+  EXPECT_EQ(HammingDistance(a, b), 256);
+  for (uint64_t x : {0ull, 1ull, 0x8000000000000000ull, 0x123456789abcdefull, ~0ull})
+    EXPECT_EQ(PopCount64(x), __builtin_popcountll(x));
+}
+
+}  // namespace
+}  // namespace monotag

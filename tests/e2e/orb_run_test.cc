@@ -46,6 +46,36 @@ TEST(OrbRun, DeskLoopShapeIsAccurateAndRunsAreByteIdentical) {
   EXPECT_EQ(std::count(frames.begin(), frames.end(), '\n'), 90);  // one record per input frame
 }
 
+// A blank stretch: invalid frames there (never an interpolated pose), then tracking resumes
+// by relocalisation or in a new map.
+TEST(OrbRun, BlankStretchIsInvalidThenTrackingResumes) {
+  const fs::path rec = Temp("blank_rec"), out = Temp("blank_out");
+  ASSERT_EQ(Monotag("synth --scenario no_markers --frames 80 --out " + rec.string() + " --force"), 0);
+  for (int f = 40; f < 50; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", f);
+    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
+                  fs::copy_options::overwrite_existing);
+  }
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
+  const std::string frames = ReadTextFile((out / "frames.jsonl").string());
+  std::vector<nlohmann::json> records;
+  size_t start = 0;
+  while (start < frames.size()) {
+    const size_t end = frames.find('\n', start);
+    records.push_back(nlohmann::json::parse(frames.substr(start, end - start)));
+    start = end + 1;
+  }
+  ASSERT_EQ(records.size(), 80u);
+  for (int f = 40; f < 50; ++f) EXPECT_FALSE(records[f]["camera"]["valid"].get<bool>()) << "frame " << f;
+  int valid_after = 0;
+  for (int f = 50; f < 80; ++f) valid_after += records[f]["camera"]["valid"].get<bool>();
+  EXPECT_GE(valid_after, 20);
+  const std::string events = ReadTextFile((out / "events.jsonl").string());
+  EXPECT_TRUE(events.find("\"relocalization\"") != std::string::npos ||
+              events.find("\"new_map\"") != std::string::npos);
+}
+
 // EuRoC V1_01's first 4.75 s: the camera moves < 4 mm. No parallax: no pose at all, and the
 // summary says why.
 TEST(OrbRun, StationaryEurocStartPublishesNoPose) {

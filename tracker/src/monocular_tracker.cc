@@ -1,5 +1,6 @@
 #include "monotag/tracker/monocular_tracker.h"
 
+#include <opencv2/calib3d.hpp>
 #include <set>
 
 #include "monotag/frontend/orb_matcher.h"
@@ -24,8 +25,12 @@ KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PendingFrame& frame, c
 }
 
 std::vector<MapPointId> MonocularTracker::LocalPoints(const Map& map) const {
-  std::vector<KeyFrameId> local = {reference_keyframe_};
-  for (const KeyFrameId k : map.CovisibleKeyFrames(reference_keyframe_)) {
+  return LocalPointsAround(map, reference_keyframe_);
+}
+
+std::vector<MapPointId> MonocularTracker::LocalPointsAround(const Map& map, KeyFrameId centre) const {
+  std::vector<KeyFrameId> local = {centre};
+  for (const KeyFrameId k : map.CovisibleKeyFrames(centre)) {
     if (local.size() >= 12) break;
     local.push_back(k);
   }
@@ -112,12 +117,77 @@ void MonocularTracker::TryInitialize(const PendingFrame& current, TrackedFrame* 
   init_reference_.reset();
 }
 
+FrameTrackingResult MonocularTracker::Relocalize(const Map& map, const PendingFrame& current,
+                                                KeyFrameId* keyframe) const {
+  FrameTrackingResult failed;
+  failed.reason = "relocalization_failed";
+  int tried = 0;
+  for (auto it = map.keyframes().rbegin(); it != map.keyframes().rend() && tried < options_.relocalization_keyframes;
+       ++it, ++tried) {
+    const KeyFrame& kf = it->second;
+    std::vector<OrbDescriptor> descriptors;
+    std::vector<MapPointId> points;
+    for (size_t i = 0; i < kf.keypoints.size(); ++i) {
+      if (!kf.point_of_keypoint[i].valid() || !map.HasMapPoint(kf.point_of_keypoint[i])) continue;
+      descriptors.push_back(kf.keypoints[i].descriptor);
+      points.push_back(kf.point_of_keypoint[i]);
+    }
+    const auto matches = MatchBruteForce(descriptors, current.features.descriptors);
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (const auto& m : matches) {
+      const Eigen::Vector3d& b = current.features.bearings[m.second];
+      if (b.z() < 0.2) continue;  // normalised coordinates need rays in front
+      const Eigen::Vector3d& x = map.map_point(points[m.first]).position_world;
+      object.emplace_back(x.x(), x.y(), x.z());
+      image.emplace_back(b.x() / b.z(), b.y() / b.z());
+    }
+    if (static_cast<int>(object.size()) < options_.min_relocalization_inliers) continue;
+    cv::Mat rvec, tvec;
+    std::vector<int> inliers;
+    const double threshold = 2.0 / camera_.fx();
+    if (!cv::solvePnPRansac(object, image, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false, 200, threshold, 0.99,
+                            inliers, cv::SOLVEPNP_EPNP) ||
+        static_cast<int>(inliers.size()) < options_.min_relocalization_inliers)
+      continue;
+    cv::Matx33d r;
+    cv::Rodrigues(rvec, r);
+    Eigen::Matrix3d rotation;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
+    const Rigid3d guess(Eigen::Quaterniond(rotation),
+                        Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+    *keyframe = kf.id;
+    FrameTrackingResult result = TrackFrame(camera_, map, LocalPointsAround(map, kf.id), current.features, guess,
+                                            options_.tracking);
+    if (result.ok) return result;
+  }
+  return failed;
+}
+
 void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) {
   Map& map = *atlas_.current();
   const int map_index = static_cast<int>(atlas_.maps().size()) - 1;
-  const Rigid3d predicted = velocity_ * last_pose_;
-  const FrameTrackingResult tracked =
-      TrackFrame(camera_, map, LocalPoints(map), current.features, predicted, options_.tracking);
+  // After lost frames the motion model predicts nothing: only relocalisation may resume.
+  FrameTrackingResult tracked;
+  if (lost_frames_ == 0) {
+    tracked = TrackFrame(camera_, map, LocalPoints(map), current.features, velocity_ * last_pose_, options_.tracking);
+  }
+  if (!tracked.ok) {
+    KeyFrameId keyframe;
+    FrameTrackingResult relocalized = Relocalize(map, current, &keyframe);
+    if (relocalized.ok) {
+      events_.push_back({"relocalization", current.frame, current.timestamp_ns, map_index,
+                         std::to_string(relocalized.inliers) + " inliers against keyframe " +
+                             std::to_string(keyframe.value())});
+      reference_keyframe_ = keyframe;
+      velocity_ = Rigid3d();  // no motion model across a gap
+      last_pose_ = relocalized.camera_from_world;
+      tracked = relocalized;
+    } else if (tracked.reason.empty()) {
+      tracked.reason = relocalized.reason;
+    }
+  }
   if (!tracked.ok) {
     record->reason = "lost_" + tracked.reason;
     if (++lost_frames_ > options_.max_lost_frames) {

@@ -2,8 +2,9 @@
 // Monocular ORB visual odometry (arbitrary scale), frame by frame and deterministic:
 // two-view initialisation, tracking against the local map with a constant-velocity
 // prediction, keyframes on a schedule or when tracking thins out, triangulation and local
-// bundle adjustment on every keyframe, and a new map after a persistent loss. Relocalisation
-// and loop closure are not part of it yet. The tracker is the only writer of the Atlas.
+// bundle adjustment on every keyframe, relocalisation against recent keyframes after a loss,
+// and a new map when that keeps failing. Loop closure is not part of it yet. The tracker is
+// the only writer of the Atlas.
 
 #include <optional>
 #include <string>
@@ -31,6 +32,8 @@ struct MonocularTrackerOptions {
   double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
   int triangulation_neighbours = 6;
   int max_lost_frames = 15;         // then the next initialisation starts a new map
+  int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
+  int min_relocalization_inliers = 30;
 };
 
 struct TrackerEvent {
@@ -70,6 +73,10 @@ class MonocularTracker {
   void Track(const PendingFrame& current, TrackedFrame* record);
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
   std::vector<MapPointId> LocalPoints(const Map& map) const;
+  std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
+  // After a loss: descriptor matching against recent keyframes, PnP RANSAC on bearings, then
+  // tracking from that pose. Returns the tracking result (ok = relocalised).
+  FrameTrackingResult Relocalize(const Map& map, const PendingFrame& current, KeyFrameId* keyframe) const;
 
   Camera camera_;
   MonocularTrackerOptions options_;
