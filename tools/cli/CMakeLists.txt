@@ -5,9 +5,12 @@ add_executable(monotag
   detection_drawing.cc
   eval_command.cc
   frame_record.cc
+  marker_run.cc
   observation_cache.cc
+  orb_run.cc
   progress.cc
   run_command.cc
+  run_common.cc
   run_config.cc
   synth_command.cc
   trajectory_plot.cc
