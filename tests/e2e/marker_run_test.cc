@@ -126,6 +126,36 @@ TEST(MarkerRun, RefusesToOverwriteAndExplainsBadInput) {
   EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_set").string() + " --set aruco.nonsense=1 --force"), 2);
   EXPECT_EQ(Monotag("run /nonexistent/recording --out " + Temp("missing").string() + " --force"), 3);
   EXPECT_EQ(Monotag("run"), 2);
+
+  // A truncated observation cache (an interrupted write) is used up to where it parses.
+  const fs::path cached = Temp("truncated");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + cached.string() + " --force"), 0);
+  std::string observations = ReadTextFile((cached / "observations.jsonl").string());
+  observations.resize(observations.size() - observations.size() / 10);
+  WriteFileAtomically((cached / "observations.jsonl").string(), observations);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + cached.string() + " --force"), 0);
+  EXPECT_EQ(ReadJson(cached / "summary.json")["observation_cache"]["reused_frames"], 4);
+}
+
+TEST(Detect, BadInputIsRefusedAndNothingIsOverwritten) {
+  const fs::path rec = Temp("detect_rec");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 2 --out " + rec.string() + " --force"), 0);
+  const fs::path json = Temp("detect.json");
+  WriteFileAtomically(json.string(), "keep");
+  EXPECT_EQ(Monotag("detect " + rec.string() + " --json " + json.string()), 3);  // exists, no --force
+  EXPECT_EQ(ReadTextFile(json.string()), "keep");
+  const std::string image = (rec / "images" / "000000.png").string();
+  EXPECT_EQ(Monotag("detect " + image + " --markers " + (rec / "markers.json").string() + " --json " +
+                    Temp("detect2.json").string() + " --force"),
+            2);  // admission needs a camera
+  EXPECT_FALSE(fs::exists(Temp("detect2.json")));
+  EXPECT_EQ(Monotag("detect " + image + " --detector ouija --json " + Temp("detect3.json").string()), 2);
+  EXPECT_EQ(Monotag("detect /nonexistent.png --json " + Temp("detect4.json").string()), 3);
+  // With the recording's own camera and markers, detections are admitted.
+  ASSERT_EQ(Monotag("detect " + rec.string() + " --json " + json.string() + " --force"), 0);
+  const nlohmann::json det = ReadJson(json);
+  ASSERT_EQ(det["frames"].size(), 2u);
+  EXPECT_TRUE(det["frames"][0]["detections"][0].contains("ambiguity"));
 }
 
 TEST(MarkerRun, RealArucoVideoGivesACoplanarSheet) {
