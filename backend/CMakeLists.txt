@@ -2,6 +2,8 @@
 # edits map structure. Autodiff templates stay in few translation units.
 
 add_library(monotag_backend
+  src/cost_factories.cc
+  src/joint_bundle_adjustment.cc
   src/marker_bundle_adjustment.cc
   src/point_bundle_adjustment.cc
 )

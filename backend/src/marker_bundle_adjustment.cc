@@ -5,8 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "monotag/backend/marker_corner_error.h"
-
+#include "cost_factories.h"
 #include "pose_block.h"
 
 namespace monotag {
@@ -18,20 +17,6 @@ using internal::PoseBlock;
 std::array<Eigen::Vector3d, 4> Corners(double side_m) {
   const double h = side_m / 2.0;
   return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
-}
-
-ceres::CostFunction* MakeCornerCost(const Camera& camera, const Eigen::Vector2d& observed, const Eigen::Vector3d& corner,
-                                    double sigma_px) {
-  const double* params = camera.params().data();
-  switch (camera.model()) {
-    case CameraModelType::kPinhole:
-      return MarkerCornerError<PinholeModel>::Create(observed, corner, params, 0.0, sigma_px);
-    case CameraModelType::kRadTan:
-      return MarkerCornerError<RadTanModel>::Create(observed, corner, params, camera.max_radius2(), sigma_px);
-    case CameraModelType::kFisheye:
-      return MarkerCornerError<FisheyeModel>::Create(observed, corner, params, camera.max_theta(), sigma_px);
-  }
-  return nullptr;
 }
 
 double Rms(const Camera& camera, const std::vector<PoseBlock>& cameras, const std::vector<PoseBlock>& markers,
@@ -99,7 +84,7 @@ MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>
     for (int k = 0; k < 4; ++k) {
       ceres::LossFunction* loss = new ceres::ScaledLoss(new ceres::HuberLoss(huber), o.weight * o.weight,
                                                         ceres::TAKE_OWNERSHIP);
-      problem.AddResidualBlock(MakeCornerCost(camera, o.corners_px[k], corners[k], options.sigma_px), loss,
+      problem.AddResidualBlock(internal::MakeCornerCost(camera, o.corners_px[k], corners[k], options.sigma_px), loss,
                                cameras[o.camera].q, cameras[o.camera].t, markers[o.marker].q, markers[o.marker].t);
     }
     camera_used[o.camera] = true;
