@@ -155,6 +155,20 @@ MapPoint& Map::mutable_map_point(MapPointId id) {
   return it->second;
 }
 
+void Map::ApplySimilarity(const Sim3d& new_from_old) {
+  const Sim3d old_from_new = new_from_old.Inverse();
+  for (auto& [id, kf] : keyframes_) {
+    // camera_from_new = camera_from_old * old_from_new, re-expressed at the new scale.
+    Rigid3d& pose = kf.camera_from_world;
+    const Eigen::Quaterniond rotation = pose.rotation * old_from_new.rotation;
+    pose = Rigid3d(rotation, new_from_old.scale() * pose.translation - rotation * new_from_old.translation);
+  }
+  for (auto& [id, point] : points_) point.position_world = new_from_old * point.position_world;
+  for (auto& [id, marker] : markers_) marker.world_from_marker = new_from_old.TransformPose(marker.world_from_marker);
+  for (auto& [frame, anchor] : frame_anchors_) anchor.camera_from_reference.translation *= new_from_old.scale();
+  ++revision_;
+}
+
 Map& Atlas::CreateMap() {
   maps_.push_back(std::make_unique<Map>(MapId(static_cast<MapId::ValueType>(maps_.size()))));
   return *maps_.back();

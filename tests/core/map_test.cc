@@ -59,6 +59,28 @@ TEST(Map, FramesFollowTheirReferenceKeyFrameExactlyOnce) {
   EXPECT_FALSE(f.map.FrameCameraFromWorld(FrameId(99)).has_value());
 }
 
+// A similarity moves every part of the map at once: camera-frame coordinates of points and
+// markers scale by s (so pixels do not change) and frames follow their keyframes.
+TEST(Map, SimilarityScalesEveryPartConsistently) {
+  Fixture f;
+  f.map.SetFrameAnchor(FrameId(25), {f.kfs[2], Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.02, 0, 0))});
+  MarkerLandmark& marker = f.map.mutable_marker(7);
+  marker.world_from_marker = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.5, 0.1, 4.0));
+  const Eigen::Vector3d point_before = f.map.keyframe(f.kfs[1]).camera_from_world * f.map.map_point(f.points[3]).position_world;
+  const Eigen::Vector3d marker_before = (f.map.keyframe(f.kfs[3]).camera_from_world * marker.world_from_marker).translation;
+  const Eigen::Vector3d centre_before = f.map.FrameCameraFromWorld(FrameId(25))->Inverse().translation;
+  const Sim3d new_from_old(2.5, Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 0).normalized())),
+                           Eigen::Vector3d(0.3, -0.2, 1.0));
+  f.map.ApplySimilarity(new_from_old);
+  const Eigen::Vector3d point_after = f.map.keyframe(f.kfs[1]).camera_from_world * f.map.map_point(f.points[3]).position_world;
+  const Eigen::Vector3d marker_after =
+      (f.map.keyframe(f.kfs[3]).camera_from_world * f.map.markers().at(7).world_from_marker).translation;
+  EXPECT_LT((point_after - 2.5 * point_before).norm(), 1e-12);
+  EXPECT_LT((marker_after - 2.5 * marker_before).norm(), 1e-12);
+  const Eigen::Vector3d centre_after = f.map.FrameCameraFromWorld(FrameId(25))->Inverse().translation;
+  EXPECT_LT((centre_after - new_from_old * centre_before).norm(), 1e-12);
+}
+
 TEST(Map, ErasingAKeyFrameKeepsFramePosesAndReparentsChildren) {
   Fixture f;
   f.map.SetFrameAnchor(FrameId(21), {f.kfs[2], Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0))});

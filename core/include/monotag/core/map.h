@@ -5,6 +5,7 @@
 // that owns the object, never by global counters. Every frame's pose is stored relative to
 // a reference keyframe, so a correction of the keyframe reaches its frames exactly once.
 
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -14,6 +15,7 @@
 #include "monotag/core/descriptor.h"
 #include "monotag/core/ids.h"
 #include "monotag/core/rigid3.h"
+#include "monotag/core/sim3.h"
 #include "monotag/core/time.h"
 
 namespace monotag {
@@ -36,6 +38,27 @@ struct MapPoint {
   int times_found = 0;    // actually matched
 };
 
+// A static marker seen by a keyframe: its corners are the evidence (marker factors); the
+// single-view pose is kept when admission resolved it (seeding, registration, scale).
+struct KeyFrameMarker {
+  int id = -1;
+  double side_m = 0.0;
+  std::array<Eigen::Vector2d, 4> corners_px;
+  double weight = 1.0;  // 0.05 for assist-only evidence
+  bool resolved = false;
+  Rigid3d camera_from_marker;  // when resolved
+  double rms_px = 0.0;
+};
+
+// A static marker of a map. Registered markers enter the factor graph; candidates wait for
+// their registration checks (DESIGN.md §5).
+struct MarkerLandmark {
+  int id = -1;
+  double side_m = 0.0;
+  Rigid3d world_from_marker;
+  bool registered = false;
+};
+
 struct KeyFrame {
   KeyFrameId id;
   FrameId frame;
@@ -47,6 +70,7 @@ struct KeyFrame {
   std::set<KeyFrameId> children;
   std::map<KeyFrameId, int> covisibility;     // shared map points with other keyframes
   std::set<KeyFrameId> loop_edges;
+  std::vector<KeyFrameMarker> markers;
 };
 
 struct FrameAnchor {
@@ -80,6 +104,15 @@ class Map {
   // Keyframes sharing at least `min_weight` points, most covisible first (ties by id).
   std::vector<KeyFrameId> CovisibleKeyFrames(KeyFrameId keyframe, int min_weight = 1) const;
 
+  // Static markers (metric SLAM). A map is metric once marker sides fix its scale.
+  bool metric() const { return metric_; }
+  void SetMetric() { metric_ = true; }
+  const std::map<int, MarkerLandmark>& markers() const { return markers_; }
+  MarkerLandmark& mutable_marker(int id) { return markers_[id]; }
+  // Moves the whole map (keyframes, points, markers, frame anchors) by new_from_old, with
+  // its scale: how an arbitrary-scale map becomes metric in one step.
+  void ApplySimilarity(const Sim3d& new_from_old);
+
   void SetFrameAnchor(FrameId frame, const FrameAnchor& anchor) { frame_anchors_[frame] = anchor; }
   std::optional<Rigid3d> FrameCameraFromWorld(FrameId frame) const;
 
@@ -100,6 +133,8 @@ class Map {
   std::map<KeyFrameId, KeyFrame> keyframes_;
   std::map<MapPointId, MapPoint> points_;
   std::map<FrameId, FrameAnchor> frame_anchors_;
+  std::map<int, MarkerLandmark> markers_;
+  bool metric_ = false;
 
   const KeyFrame& keyframe_at(KeyFrameId id) const;
 };
