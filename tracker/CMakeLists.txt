@@ -2,6 +2,7 @@
 # visual SLAM tracker, local mapping, loops and the Atlas land here next.
 add_library(monotag_tracker
   src/marker_reconstruction.cc
+  src/marker_tracking.cc
   src/frame_tracker.cc
   src/local_mapping.cc
   src/monocular_tracker.cc

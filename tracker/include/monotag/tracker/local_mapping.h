@@ -4,6 +4,7 @@
 // the local bundle adjustment (the new keyframe and its covisible keyframes free, keyframes
 // that only observe the local points fixed). Both write the map: they belong to the tracker.
 
+#include "monotag/backend/marker_bundle_adjustment.h"
 #include "monotag/backend/point_bundle_adjustment.h"
 #include "monotag/core/camera.h"
 #include "monotag/core/map.h"
@@ -24,17 +25,23 @@ int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, co
 
 struct LocalBundleOptions {
   PointBundleOptions bundle;
+  MarkerBundleOptions markers;    // corner sigma and Huber (metric maps)
   double chi2_threshold = 5.991;  // observations above it are removed afterwards
+  double max_marker_rms_px = 7.5; // marker observations above it leave their keyframe
+  int temporal_neighbours = 4;    // metric maps: previous keyframes joining the window
 };
 
 struct LocalBundleResult {
   int free_keyframes = 0;
   int fixed_keyframes = 0;
   int points = 0;
+  int markers = 0;
   int removed_observations = 0;
+  int removed_marker_observations = 0;
 };
 
-// Never moves the map's first keyframe (the gauge).
+// Never moves the map's first keyframe (the gauge). In a metric map the registered markers
+// seen by the window enter with the marker-corner residual (DESIGN.md §5).
 LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
                                         const LocalBundleOptions& options = {});
 

@@ -1,0 +1,98 @@
+#pragma once
+// Static markers in the visual map (metric SLAM, DESIGN.md §4–§5): camera poses from the
+// registered anchors of a map, joint ORB + marker pose refinement, registration of new
+// anchors on a metric trajectory, and metricisation of an arbitrary-scale map. The
+// functions that change a map are called by the tracker only.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "monotag/core/camera.h"
+#include "monotag/core/map.h"
+#include "monotag/frontend/marker_admission.h"
+#include "monotag/frontend/orb_extractor.h"
+
+namespace monotag {
+
+// Every rule a named field with the default of DESIGN.md §5.
+struct MetricOptions {
+  bool enabled = true;               // false: static markers are ignored (ORB only)
+  double seed_max_rms_px = 1.0;      // a strong anchor observation may seed a metric map
+  double seed_min_side_px = 30.0;
+  double max_marker_rms_px = 2.5;    // a marker-supported pose explains its markers within it
+  double marker_sigma_px = 0.5;
+  double marker_huber_px = 2.0;
+  double assist_weight = 0.05;       // quality-rejected neighbours: low-weight corners only
+  int scale_min_observations = 8;    // scale proposal: reliable observations ...
+  int scale_min_keyframes = 3;       // ... across keyframes ...
+  double scale_min_translation_m = 0.04;  // ... and marker-estimated camera translation
+  double scale_max_residual_ratio = 0.1;  // alignment RMS / that translation
+  int registration_min_keyframes = 2;
+  double registration_min_baseline_m = 0.02;
+  double registration_max_disagreement_m = 0.02;  // plus 3 % of the viewing distance
+  double registration_max_disagreement_deg = 5.0;
+  // Before ORB points exist (a marker-seeded map): a new keyframe once the camera moved by
+  // this fraction of its distance to the markers, so that triangulation has parallax.
+  double seeded_keyframe_baseline_ratio = 0.05;
+  int min_map_points_for_orb = 50;
+};
+
+// The static-marker evidence of one frame from admission: accepted markers at full weight,
+// quality-rejected ones with a pose hypothesis as assist-only evidence.
+std::vector<KeyFrameMarker> StaticMarkerEvidence(const std::vector<AdmittedMarker>& admitted,
+                                                 const MetricOptions& options);
+
+// The strongest observation that may seed a metric map alone (accepted, resolved, sharp).
+const KeyFrameMarker* StrongestSeed(const std::vector<KeyFrameMarker>& markers, const MetricOptions& options);
+
+struct MarkerPose {
+  bool ok = false;
+  std::string reason;  // "ok", "no_registered_anchor", "unresolved_alone", "marker_rms"
+  Rigid3d camera_from_world;
+  std::vector<int> marker_ids;
+  double rms_px = 0.0;
+};
+
+// The camera pose explained by the registered anchors of `map` seen in `markers`: every
+// pose hypothesis of every visible anchor is refined over all of them and the best kept.
+// An unresolved marker alone gives a pose only when the prediction picks its branch.
+MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vector<KeyFrameMarker>& markers,
+                           const std::optional<Rigid3d>& predicted, const MetricOptions& options);
+
+// Joint pose-only refinement: ORB matches to fixed map points and the corners of the
+// registered anchors seen (fixed markers). Reports the anchors used and their RMS.
+struct JointPoseResult {
+  Rigid3d camera_from_world;
+  std::vector<int> marker_ids;
+  double marker_rms_px = 0.0;
+};
+JointPoseResult RefinePoseWithMarkers(const Camera& camera, const Map& map, const OrbFeatures& features,
+                                      const std::vector<std::pair<int, MapPointId>>& point_matches,
+                                      const std::vector<KeyFrameMarker>& markers, const Rigid3d& camera_from_world,
+                                      const MetricOptions& options);
+
+// Registers candidate anchors of a metric map seen in its keyframes once the checks pass.
+// Returns the ids registered, with a reason per id in `details`.
+std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOptions& options,
+                                 std::vector<std::string>* details);
+
+// Metricisation of an arbitrary-scale map (scale proposal of DESIGN.md §5): the similarity
+// that takes keyframe centres onto the marker-estimated centres of the best-observed
+// anchor, committed atomically or not at all.
+struct MetricisationResult {
+  bool committed = false;
+  std::string reason;
+  int marker = -1;
+  int keyframes = 0;
+  int observations = 0;
+  double translation_m = 0.0;
+  double scale = 1.0;
+  double residual_m = 0.0;
+};
+MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOptions& options);
+
+// Median distance from the camera to the markers of an observation set (for baselines).
+double MedianMarkerDistance(const std::vector<KeyFrameMarker>& markers);
+
+}  // namespace monotag
