@@ -1,6 +1,7 @@
 #include "monotag/tracker/monocular_tracker.h"
 
 #include <opencv2/calib3d.hpp>
+#include <limits>
 #include <set>
 
 #include "monotag/frontend/orb_matcher.h"
@@ -41,8 +42,13 @@ std::vector<MapPointId> MonocularTracker::LocalPointsAround(const Map& map, KeyF
   return std::vector<MapPointId>(points.begin(), points.end());
 }
 
-void MonocularTracker::ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray) {
-  PendingFrame current{frame, timestamp_ns, extractor_.Extract(gray, nullptr, &camera_)};
+void MonocularTracker::ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray,
+                                    const FrameMarkerInput* markers) {
+  std::optional<Image> mask;
+  if (markers && !markers->mask_regions.empty())
+    mask = MakeExclusionMask(gray.width, gray.height, markers->mask_regions);
+  PendingFrame current{frame, timestamp_ns, extractor_.Extract(gray, mask ? &*mask : nullptr, &camera_), {}};
+  if (markers && options_.metric.enabled) current.markers = markers->anchors;
   TrackedFrame record;
   record.frame = frame;
   record.timestamp_ns = timestamp_ns;
@@ -51,11 +57,90 @@ void MonocularTracker::ProcessFrame(int64_t frame, TimestampNs timestamp_ns, con
   } else {
     TryInitialize(current, &record);
   }
+  record.metric_at_capture = record.map >= 0 && atlas_.maps()[record.map]->metric();
   frames_.push_back(record);
+}
+
+void MonocularTracker::StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose) {
+  tracking_ = true;
+  current_map_ = map_index;
+  reference_keyframe_ = keyframe;
+  reference_tracked_ = tracked;
+  frames_since_keyframe_ = 0;
+  lost_frames_ = 0;
+  last_pose_ = pose;
+  velocity_ = Rigid3d();
+  init_reference_.reset();
+}
+
+bool MonocularTracker::TryMarkerStart(const PendingFrame& current, TrackedFrame* record) {
+  // Back into a metric map whose registered anchors are in view, the latest map first.
+  for (int m = static_cast<int>(atlas_.maps().size()) - 1; m >= 0; --m) {
+    Map& map = *atlas_.maps()[m];
+    if (!map.metric()) continue;
+    const MarkerPose pose = PoseFromMarkers(camera_, map, current.markers, std::nullopt, options_.metric);
+    if (!pose.ok) continue;
+    // Link the new keyframe to the ORB points around its nearest keyframe, if they match.
+    KeyFrameId nearest;
+    double nearest_distance = std::numeric_limits<double>::infinity();
+    const Eigen::Vector3d centre = pose.camera_from_world.Inverse().translation;
+    for (const auto& [id, kf] : map.keyframes()) {
+      const double d = (kf.camera_from_world.Inverse().translation - centre).norm();
+      if (d < nearest_distance) nearest_distance = d, nearest = id;
+    }
+    FrameTrackingResult tracked = TrackFrame(camera_, map, LocalPointsAround(map, nearest), current.features,
+                                             pose.camera_from_world, options_.tracking);
+    if (!tracked.ok) tracked.inlier_matches.clear();
+    tracked.camera_from_world = pose.camera_from_world;
+    tracked.inliers = 4 * static_cast<int>(pose.marker_ids.size());
+    const KeyFrameId keyframe = MakeKeyFrame(&map, current, pose.camera_from_world);
+    map.mutable_keyframe(keyframe).markers = current.markers;
+    for (const auto& [index, point] : tracked.inlier_matches) map.AddObservation(keyframe, index, point);
+    map.UpdateConnections(keyframe);
+    events_.push_back({"relocalization", current.frame, current.timestamp_ns, m,
+                       "markers " + std::to_string(pose.marker_ids.size()) + " registered anchor(s), rms " +
+                           std::to_string(pose.rms_px) + " px, " + std::to_string(tracked.inlier_matches.size()) +
+                           " ORB matches"});
+    record->map = m;
+    record->reason = "ok";
+    record->source = "marker";
+    record->inliers = tracked.inliers;
+    record->marker_ids = pose.marker_ids;
+    record->marker_rms_px = pose.rms_px;
+    StartTracking(m, keyframe, tracked.inliers, pose.camera_from_world);
+    return true;
+  }
+  // A strong anchor observation seeds a metric map: the anchor is the world, the camera
+  // pose its single-view pose; ORB points join by triangulation once the camera moves.
+  const KeyFrameMarker* seed = StrongestSeed(current.markers, options_.metric);
+  if (!seed) return false;
+  Map& map = atlas_.CreateMap();
+  const int map_index = static_cast<int>(atlas_.maps().size()) - 1;
+  if (map_index > 0) events_.push_back({"new_map", current.frame, current.timestamp_ns, map_index, "marker-seeded"});
+  MarkerLandmark& anchor = map.mutable_marker(seed->id);
+  anchor.id = seed->id;
+  anchor.side_m = seed->side_m;
+  anchor.registered = true;
+  map.SetMetric();
+  const Rigid3d camera_from_world = seed->camera_from_marker[0];
+  const KeyFrameId keyframe = MakeKeyFrame(&map, current, camera_from_world);
+  map.mutable_keyframe(keyframe).markers = current.markers;
+  events_.push_back({"initialization", current.frame, current.timestamp_ns, map_index,
+                     "marker-seeded from marker " + std::to_string(seed->id) + ", rms " + std::to_string(seed->rms_px) +
+                         " px, distance " + std::to_string(camera_from_world.translation.norm()) + " m"});
+  record->map = map_index;
+  record->reason = "ok";
+  record->source = "marker";
+  record->inliers = 4;
+  record->marker_ids = {seed->id};
+  record->marker_rms_px = seed->rms_px;
+  StartTracking(map_index, keyframe, 4, camera_from_world);
+  return true;
 }
 
 void MonocularTracker::TryInitialize(const PendingFrame& current, TrackedFrame* record) {
   record->reason = "not_initialized";
+  if (!current.markers.empty() && TryMarkerStart(current, record)) return;
   if (!init_reference_ || current.frame - init_reference_->frame > options_.max_initialization_gap) {
     if (static_cast<int>(current.features.keypoints.size()) >= options_.min_initialization_matches)
       init_reference_ = current;
@@ -103,18 +188,16 @@ void MonocularTracker::TryInitialize(const PendingFrame& current, TrackedFrame* 
     if (earlier.frame != init_reference_->frame) continue;
     earlier.map = map_index;
     earlier.reason = "ok";
+    earlier.source = "orb";
   }
   record->map = map_index;
   record->reason = "ok";
+  record->source = "orb";
   record->inliers = two_view.num_points;
-  tracking_ = true;
-  reference_keyframe_ = k1;
-  reference_tracked_ = two_view.num_points;
-  frames_since_keyframe_ = 0;
-  lost_frames_ = 0;
-  last_pose_ = map.keyframe(k1).camera_from_world;
+  map.mutable_keyframe(k0).markers = init_reference_->markers;
+  map.mutable_keyframe(k1).markers = current.markers;
+  StartTracking(map_index, k1, two_view.num_points, map.keyframe(k1).camera_from_world);
   velocity_ = last_pose_ * map.keyframe(k0).camera_from_world.Inverse();
-  init_reference_.reset();
 }
 
 FrameTrackingResult MonocularTracker::Relocalize(const Map& map, const PendingFrame& current,
@@ -166,14 +249,58 @@ FrameTrackingResult MonocularTracker::Relocalize(const Map& map, const PendingFr
 }
 
 void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) {
-  Map& map = *atlas_.current();
-  const int map_index = static_cast<int>(atlas_.maps().size()) - 1;
+  Map& map = *atlas_.maps()[current_map_];
+  const int map_index = current_map_;
+  const std::vector<MapPointId> local_points = LocalPoints(map);
+  // A marker-seeded map has no ORB structure yet: markers carry it until points exist.
+  const bool seeded = map.metric() && static_cast<int>(local_points.size()) < options_.metric.min_map_points_for_orb;
+  const Rigid3d predicted = velocity_ * last_pose_;
   // After lost frames the motion model predicts nothing: only relocalisation may resume.
   FrameTrackingResult tracked;
-  if (lost_frames_ == 0) {
-    tracked = TrackFrame(camera_, map, LocalPoints(map), current.features, velocity_ * last_pose_, options_.tracking);
+  if (lost_frames_ == 0 && !seeded)
+    tracked = TrackFrame(camera_, map, local_points, current.features, predicted, options_.tracking);
+  std::string source = "orb";
+  if (map.metric() && !current.markers.empty()) {
+    if (!tracked.ok) {
+      const MarkerPose pose = PoseFromMarkers(camera_, map, current.markers,
+                                              lost_frames_ == 0 ? std::optional<Rigid3d>(predicted) : std::nullopt,
+                                              options_.metric);
+      if (pose.ok) {
+        if (lost_frames_ > 0)
+          events_.push_back({"relocalization", current.frame, current.timestamp_ns, map_index,
+                             "markers " + std::to_string(pose.marker_ids.size()) + " registered anchor(s)"});
+        // The ORB structure may still match from the marker pose.
+        FrameTrackingResult from_markers;
+        if (!seeded)
+          from_markers = TrackFrame(camera_, map, local_points, current.features, pose.camera_from_world, options_.tracking);
+        if (from_markers.ok) {
+          tracked = from_markers;
+        } else {
+          tracked = FrameTrackingResult();
+          tracked.ok = true;
+          tracked.reason = "ok";
+          tracked.camera_from_world = pose.camera_from_world;
+          tracked.inliers = 4 * static_cast<int>(pose.marker_ids.size());
+          source = "marker";
+          record->marker_ids = pose.marker_ids;
+          record->marker_rms_px = pose.rms_px;
+        }
+      } else if (tracked.reason.empty()) {
+        tracked.reason = "markers_" + pose.reason;
+      }
+    }
+    if (tracked.ok && source == "orb") {
+      const JointPoseResult joint = RefinePoseWithMarkers(camera_, map, current.features, tracked.inlier_matches,
+                                                          current.markers, tracked.camera_from_world, options_.metric);
+      if (!joint.marker_ids.empty()) {
+        tracked.camera_from_world = joint.camera_from_world;
+        source = "marker+orb";
+        record->marker_ids = joint.marker_ids;
+        record->marker_rms_px = joint.marker_rms_px;
+      }
+    }
   }
-  if (!tracked.ok) {
+  if (!tracked.ok && !seeded) {
     KeyFrameId keyframe;
     FrameTrackingResult relocalized = Relocalize(map, current, &keyframe);
     if (relocalized.ok) {
@@ -189,7 +316,8 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
     }
   }
   if (!tracked.ok) {
-    record->reason = "lost_" + tracked.reason;
+    record->reason = "lost_" + (tracked.reason.empty() ? std::string("no_evidence") : tracked.reason);
+    record->marker_ids.clear();
     if (++lost_frames_ > options_.max_lost_frames) {
       // A persistent loss: the next initialisation starts a new map.
       events_.push_back({"lost", current.frame, current.timestamp_ns, map_index,
@@ -204,32 +332,82 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
   last_pose_ = tracked.camera_from_world;
   record->map = map_index;
   record->reason = "ok";
+  record->source = source;
   record->inliers = tracked.inliers;
   ++frames_since_keyframe_;
-  const bool need_keyframe = frames_since_keyframe_ >= options_.keyframe_interval ||
-                             tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_;
+  bool need_keyframe = false;
+  if (seeded) {
+    // Enough baseline for triangulation against the last keyframe.
+    const double distance = MedianMarkerDistance(current.markers);
+    const double baseline = (tracked.camera_from_world.Inverse().translation -
+                             map.keyframe(reference_keyframe_).camera_from_world.Inverse().translation)
+                                .norm();
+    need_keyframe = distance > 0 && baseline >= options_.metric.seeded_keyframe_baseline_ratio * distance;
+  } else {
+    need_keyframe = frames_since_keyframe_ >= options_.keyframe_interval ||
+                    tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_;
+  }
   if (!need_keyframe) {
     map.SetFrameAnchor(FrameId(current.frame),
                        {reference_keyframe_,
                         tracked.camera_from_world * map.keyframe(reference_keyframe_).camera_from_world.Inverse()});
     return;
   }
-  const KeyFrameId keyframe = MakeKeyFrame(&map, current, tracked.camera_from_world);
+  AddKeyFrame(&map, current, tracked, seeded);
+}
+
+void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked,
+                                   bool seeded) {
+  const KeyFrameId keyframe = MakeKeyFrame(map, current, tracked.camera_from_world);
+  map->mutable_keyframe(keyframe).markers = current.markers;
   for (const auto& [index, point] : tracked.inlier_matches)
-    if (map.HasMapPoint(point) && !map.map_point(point).observations.count(keyframe))
-      map.AddObservation(keyframe, index, point);
-  map.UpdateConnections(keyframe);
-  std::vector<KeyFrameId> neighbours = map.CovisibleKeyFrames(keyframe);
+    if (map->HasMapPoint(point) && !map->map_point(point).observations.count(keyframe))
+      map->AddObservation(keyframe, index, point);
+  map->UpdateConnections(keyframe);
+  std::vector<KeyFrameId> neighbours = map->CovisibleKeyFrames(keyframe);
   if (static_cast<int>(neighbours.size()) > options_.triangulation_neighbours)
     neighbours.resize(options_.triangulation_neighbours);
-  const int created = TriangulateNewPoints(camera_, &map, keyframe, neighbours, options_.triangulation);
-  LocalBundleAdjustment(camera_, &map, keyframe, options_.local_bundle);
-  events_.push_back({"keyframe", current.frame, current.timestamp_ns, map_index,
+  if (seeded || neighbours.size() < 2) {
+    // Without covisibility yet, the previous keyframes are the triangulation partners.
+    auto it = map->keyframes().find(keyframe);
+    for (int n = 0; n < 3 && it != map->keyframes().begin(); ++n) {
+      --it;
+      if (std::find(neighbours.begin(), neighbours.end(), it->first) == neighbours.end()) neighbours.push_back(it->first);
+    }
+  }
+  const int created = TriangulateNewPoints(camera_, map, keyframe, neighbours, options_.triangulation);
+  LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
+  events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
                      std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points"});
-  last_pose_ = map.keyframe(keyframe).camera_from_world;
+  UpdateMetricState(map, current);
+  last_pose_ = map->keyframe(keyframe).camera_from_world;
   reference_keyframe_ = keyframe;
   reference_tracked_ = tracked.inliers;
   frames_since_keyframe_ = 0;
+}
+
+void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) {
+  if (!options_.metric.enabled) return;
+  if (!map->metric()) {
+    const MetricisationResult result = TryMetricise(camera_, map, options_.metric);
+    if (result.committed) {
+      velocity_.translation *= result.scale;  // the motion model lives in map units
+      events_.push_back({"metricisation", current.frame, current.timestamp_ns, current_map_,
+                         "anchor " + std::to_string(result.marker) + ", " + std::to_string(result.keyframes) +
+                             " keyframes, " + std::to_string(result.observations) + " observations, translation " +
+                             std::to_string(result.translation_m) + " m, scale " + std::to_string(result.scale) +
+                             ", residual " + std::to_string(result.residual_m) + " m"});
+      LocalBundleAdjustment(camera_, map, map->keyframes().rbegin()->first, options_.local_bundle);
+    } else if (result.reason != last_metricisation_reason_ && result.reason != "too_few_marker_observations") {
+      events_.push_back({"metricisation_rejected", current.frame, current.timestamp_ns, current_map_, result.reason});
+    }
+    last_metricisation_reason_ = result.reason;
+    if (!map->metric()) return;
+  }
+  std::vector<std::string> details;
+  RegisterAnchors(camera_, map, options_.metric, &details);
+  for (const std::string& detail : details)
+    events_.push_back({"anchor_registration", current.frame, current.timestamp_ns, current_map_, detail});
 }
 
 std::optional<Rigid3d> MonocularTracker::CameraFromWorld(const TrackedFrame& frame) const {

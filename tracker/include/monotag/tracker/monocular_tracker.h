@@ -1,10 +1,11 @@
 #pragma once
-// Monocular ORB visual odometry (arbitrary scale), frame by frame and deterministic:
-// two-view initialisation, tracking against the local map with a constant-velocity
-// prediction, keyframes on a schedule or when tracking thins out, triangulation and local
-// bundle adjustment on every keyframe, relocalisation against recent keyframes after a loss,
-// and a new map when that keeps failing. Loop closure is not part of it yet. The tracker is
-// the only writer of the Atlas.
+// Monocular ORB SLAM, frame by frame and deterministic, optionally aided by static markers:
+// two-view or marker-seeded initialisation, tracking against the local map with a
+// constant-velocity prediction (jointly with the corners of registered anchors once the map
+// is metric), keyframes on a schedule or when tracking thins out, triangulation and local
+// bundle adjustment on every keyframe, metricisation and anchor registration, relocalisation
+// against recent keyframes or registered anchors after a loss, and a new map when that keeps
+// failing. Loop closure is not part of it yet. The tracker is the only writer of the Atlas.
 
 #include <optional>
 #include <string>
@@ -16,6 +17,7 @@
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/tracker/frame_tracker.h"
 #include "monotag/tracker/local_mapping.h"
+#include "monotag/tracker/marker_tracking.h"
 #include "monotag/tracker/two_view_initializer.h"
 
 namespace monotag {
@@ -34,10 +36,19 @@ struct MonocularTrackerOptions {
   int max_lost_frames = 15;         // then the next initialisation starts a new map
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
   int min_relocalization_inliers = 30;
+  MetricOptions metric;
+};
+
+// What the marker front end saw in a frame: static-marker evidence for the map, and every
+// detected quadrilateral (anchors, wrists, undeclared) to keep out of ORB extraction.
+struct FrameMarkerInput {
+  std::vector<KeyFrameMarker> anchors;
+  std::vector<std::array<Eigen::Vector2d, 4>> mask_regions;
 };
 
 struct TrackerEvent {
-  std::string type;  // initialization, new_map, keyframe, lost
+  std::string type;  // initialization, new_map, keyframe, lost, relocalization, metricisation,
+                     // metricisation_rejected, anchor_registration
   int64_t frame = -1;
   TimestampNs timestamp_ns = 0;
   int map = -1;
@@ -50,12 +61,17 @@ struct TrackedFrame {
   int map = -1;  // index in the Atlas, -1 when untracked
   int inliers = 0;
   std::string reason = "not_initialized";
+  std::string source = "invalid";  // orb, marker, marker+orb
+  bool metric_at_capture = false;  // the map was metric when the frame was tracked
+  std::vector<int> marker_ids;     // registered anchors that supported the pose
+  double marker_rms_px = 0.0;
 };
 
 class MonocularTracker {
  public:
   MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options);
-  void ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray);
+  // `markers`: null for a run without markers (ORB only).
+  void ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray, const FrameMarkerInput* markers = nullptr);
 
   const Atlas& atlas() const { return atlas_; }
   const std::vector<TrackedFrame>& frames() const { return frames_; }
@@ -68,9 +84,17 @@ class MonocularTracker {
     int64_t frame;
     TimestampNs timestamp_ns;
     OrbFeatures features;
+    std::vector<KeyFrameMarker> markers;  // static-marker evidence
   };
   void TryInitialize(const PendingFrame& current, TrackedFrame* record);
+  // Starts tracking in an existing map through its registered anchors, or seeds a new metric
+  // map from a strong anchor observation. True when the frame got a pose.
+  bool TryMarkerStart(const PendingFrame& current, TrackedFrame* record);
+  void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
   void Track(const PendingFrame& current, TrackedFrame* record);
+  void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked, bool seeded);
+  // Metricisation attempts (arbitrary maps) and anchor registration (metric maps) after a keyframe.
+  void UpdateMetricState(Map* map, const PendingFrame& current);
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
   std::vector<MapPointId> LocalPoints(const Map& map) const;
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
@@ -86,11 +110,13 @@ class MonocularTracker {
   std::vector<TrackerEvent> events_;
 
   bool tracking_ = false;
+  int current_map_ = -1;
   std::optional<PendingFrame> init_reference_;
   KeyFrameId reference_keyframe_;
   int reference_tracked_ = 0;
   int frames_since_keyframe_ = 0;
   int lost_frames_ = 0;
+  std::string last_metricisation_reason_;  // logged once per change
   Rigid3d last_pose_, velocity_;
 };
 
