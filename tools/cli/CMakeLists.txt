@@ -5,6 +5,7 @@ add_executable(monotag
   detection_drawing.cc
   eval_command.cc
   frame_record.cc
+  marker_front_end.cc
   marker_run.cc
   observation_cache.cc
   orb_run.cc
