@@ -6,6 +6,7 @@ add_library(monotag_backend
   src/joint_bundle_adjustment.cc
   src/marker_bundle_adjustment.cc
   src/point_bundle_adjustment.cc
+  src/solver_logging.cc
 )
 add_library(monotag::backend ALIAS monotag_backend)
 target_include_directories(monotag_backend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -64,7 +64,9 @@ TEST(MarkerRun, DeskLoopIsMetricToMillimetresAndDeterministic) {
   ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + out.string() + " --force"), 0);
   EXPECT_EQ(ReadJson(out / "summary.json")["observation_cache"]["reused_frames"], 90);
   EXPECT_TRUE(ReadTextFile((out / "frames.jsonl").string()) == first);
-  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force --set admission.min_contrast=30"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + out.string() +
+                    " --force --set admission.min_contrast=30"),
+            0);
   EXPECT_EQ(ReadJson(out / "summary.json")["observation_cache"]["reused_frames"], 0);
 
   // The marker map matches the true layout: the distance between the two markers.
@@ -98,7 +100,7 @@ TEST(MarkerRun, RigidBoardKeepsItsLayout) {
                       nlohmann::json({{"schema", "monotag.markers/1"}, {"dictionary", "DICT_4X4_50"},
                                       {"boards", {{{"name", "desk"}, {"layout", "desk_board.json"}}}}})
                           .dump());
-  ASSERT_EQ(Monotag("run " + rec.string() + " --markers " + (rec / "board_markers.json").string() + " --out " +
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --markers " + (rec / "board_markers.json").string() + " --out " +
                     out.string() + " --force"),
             0);
   const nlohmann::json map_json = ReadJson(out / "marker_map.json");
@@ -122,18 +124,18 @@ TEST(MarkerRun, RefusesToOverwriteAndExplainsBadInput) {
   WriteFileAtomically((out / "keep.txt").string(), "x");
   EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string()), 3);
   EXPECT_TRUE(fs::exists(out / "keep.txt"));
-  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_mode").string() + " --mode full --force"), 2);
+  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_mode").string() + " --mode fusion --force"), 2);
   EXPECT_EQ(Monotag("run " + rec.string() + " --out " + Temp("bad_set").string() + " --set aruco.nonsense=1 --force"), 2);
   EXPECT_EQ(Monotag("run /nonexistent/recording --out " + Temp("missing").string() + " --force"), 3);
   EXPECT_EQ(Monotag("run"), 2);
 
   // A truncated observation cache (an interrupted write) is used up to where it parses.
   const fs::path cached = Temp("truncated");
-  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + cached.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + cached.string() + " --force"), 0);
   std::string observations = ReadTextFile((cached / "observations.jsonl").string());
   observations.resize(observations.size() - observations.size() / 10);
   WriteFileAtomically((cached / "observations.jsonl").string(), observations);
-  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + cached.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + cached.string() + " --force"), 0);
   EXPECT_EQ(ReadJson(cached / "summary.json")["observation_cache"]["reused_frames"], 4);
 }
 
@@ -162,8 +164,8 @@ TEST(MarkerRun, RealArucoVideoGivesACoplanarSheet) {
   const std::string dir = kShared + "/aruco_single";
   if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
   const fs::path out = Temp("aruco_out");
-  ASSERT_EQ(Monotag("run " + dir + "/video.avi --calib " + dir + "/intrinsics.yml --markers " + MONOTAG_SOURCE_DIR +
-                "/data/aruco_single/markers.json --out " + out.string() + " --force"),
+  ASSERT_EQ(Monotag("run " + dir + "/video.avi --mode markers --calib " + dir + "/intrinsics.yml --markers " +
+                    MONOTAG_SOURCE_DIR + "/data/aruco_single/markers.json --out " + out.string() + " --force"),
             0);
   const nlohmann::json map = ReadJson(out / "marker_map.json")["maps"];
   ASSERT_EQ(map.size(), 1u);
@@ -183,7 +185,7 @@ TEST(MarkerRun, RealArucoVideoGivesACoplanarSheet) {
   EXPECT_GE(summary["valid_frames"].get<int>(), 0.95 * summary["frames_with_admitted_marker"].get<int>());
 
   // A frame range keeps its input frames only, and a bad range is refused.
-  const std::string common = " --calib " + dir + "/intrinsics.yml --markers " + MONOTAG_SOURCE_DIR +
+  const std::string common = " --mode markers --calib " + dir + "/intrinsics.yml --markers " + MONOTAG_SOURCE_DIR +
                              "/data/aruco_single/markers.json --force";
   const fs::path first = Temp("aruco_first");
   ASSERT_EQ(Monotag("run " + dir + "/video.avi --frames 0:72 --out " + first.string() + common), 0);

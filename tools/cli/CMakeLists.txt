@@ -8,15 +8,15 @@ add_executable(monotag
   marker_front_end.cc
   marker_run.cc
   observation_cache.cc
-  orb_run.cc
   progress.cc
   run_command.cc
   run_common.cc
   run_config.cc
+  slam_run.cc
   synth_command.cc
   trajectory_plot.cc
 )
 target_link_libraries(monotag PRIVATE
-  monotag::core monotag::frontend monotag::plugins monotag::tracker monotag::synth monotag::eval
+  monotag::core monotag::frontend monotag::backend monotag::plugins monotag::tracker monotag::synth monotag::eval
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio monotag_warnings)

@@ -19,7 +19,7 @@ nlohmann::json FrameRecordToJson(const FrameRecord& record) {
                            {"map_id", c.map_id.empty() ? nlohmann::json() : nlohmann::json(c.map_id)},
                            {"map_revision", c.map_revision},
                            {"recovered", nullptr},
-                           {"metric_recovered_later", false},
+                           {"metric_recovered_later", c.metric_recovered_later},
                            {"inliers", c.inliers},
                            {"rms_px", Round(c.rms_px, 1e4)},
                            {"confidence", Round(c.confidence, 1e4)},

@@ -23,6 +23,7 @@ struct CameraRecord {
   std::string metric_state = "lost";  // metric, metric-pending, arbitrary-scale, lost
   std::string map_id;
   int map_revision = 0;
+  bool metric_recovered_later = false;  // tracked while arbitrary-scale, metric in the final map
   int inliers = 0;  // corner (or point) correspondences supporting the pose
   double rms_px = 0.0;
   double confidence = 0.0;

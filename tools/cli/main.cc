@@ -6,12 +6,14 @@
 
 #include "detect_command.h"
 #include "eval_command.h"
+#include "monotag/backend/solver_logging.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/logging.h"
 #include "run_command.h"
 #include "synth_command.h"
 
 int main(int argc, char** argv) {
+  monotag::QuietSolverLogging();
   CLI::App app{"MonoTag: metric camera and wrist trajectories from one monocular video"};
   app.require_subcommand(1);
   int verbosity = 1;

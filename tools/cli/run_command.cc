@@ -5,9 +5,9 @@
 #include "marker_run.h"
 #include "monotag/core/errors.h"
 #include "monotag/frontend/recording.h"
-#include "orb_run.h"
 #include "run_common.h"
 #include "run_config.h"
+#include "slam_run.h"
 
 namespace monotag::cli {
 namespace {
@@ -15,15 +15,13 @@ namespace {
 void RunRun(const RunArgs& args) {
   ParseFrameRange(args.frames);  // a bad range is refused before anything is written
   RunConfig config = LoadRunConfig(args.config, args.sets, args.mode, args.detector, args.threads);
-  if (config.mode == "full")
-    throw ConfigError("mode 'full' is not available in this build yet; use --mode markers or --mode orb");
   Recording recording = OpenRecording(args.input, {}, args.calib);
   if (!recording.camera)
     throw ConfigError("no camera calibration for '" + args.input + "': give --calib FILE (or a recording.json camera)");
-  if (config.mode == "orb") {
-    RunOrbMode(args, config, std::move(recording));
-  } else {
+  if (config.mode == "markers") {
     RunMarkerMode(args, std::move(config), std::move(recording));
+  } else {
+    RunSlamMode(args, std::move(config), std::move(recording));
   }
 }
 
@@ -34,7 +32,7 @@ void AddRunCommand(CLI::App* app) {
   CLI::App* cmd = app->add_subcommand("run", "Reconstruct metric camera trajectories from a recording");
   cmd->add_option("input", args->input, "Recording folder, video, image folder or EuRoC folder")->required();
   cmd->add_option("--out", args->out, "Output folder to create")->required();
-  cmd->add_option("--mode", args->mode, "markers or orb (full: not yet)");
+  cmd->add_option("--mode", args->mode, "full (default: marker-aided metric SLAM), markers (marker-only) or orb (visual only)");
   cmd->add_option("--detector", args->detector, "aruco, apriltag or a path to a plugin .so");
   cmd->add_option("--config", args->config, "Profile JSON (schema monotag.config/1)");
   cmd->add_option("--set", args->sets, "Override a config key: section.key=value (repeatable)");

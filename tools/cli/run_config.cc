@@ -60,6 +60,53 @@ void ReadReconstruction(const nlohmann::json& json, MarkerReconstructionOptions*
   if (!(r->bundle.sigma_px > 0) || !(r->bundle.huber_px > 0)) throw ConfigError("marker_map: ba_sigma_px and ba_huber_px must be positive");
 }
 
+nlohmann::json MetricJson(const MetricOptions& m) {
+  return {{"enabled", m.enabled},
+          {"seed_max_rms_px", m.seed_max_rms_px},
+          {"seed_min_side_px", m.seed_min_side_px},
+          {"max_marker_rms_px", m.max_marker_rms_px},
+          {"marker_sigma_px", m.marker_sigma_px},
+          {"marker_huber_px", m.marker_huber_px},
+          {"assist_weight", m.assist_weight},
+          {"scale_min_observations", m.scale_min_observations},
+          {"scale_min_keyframes", m.scale_min_keyframes},
+          {"scale_min_translation_m", m.scale_min_translation_m},
+          {"scale_max_residual_ratio", m.scale_max_residual_ratio},
+          {"registration_min_keyframes", m.registration_min_keyframes},
+          {"registration_min_baseline_m", m.registration_min_baseline_m},
+          {"registration_max_disagreement_m", m.registration_max_disagreement_m},
+          {"registration_max_disagreement_deg", m.registration_max_disagreement_deg},
+          {"seeded_keyframe_baseline_ratio", m.seeded_keyframe_baseline_ratio},
+          {"min_map_points_for_orb", m.min_map_points_for_orb}};
+}
+
+void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
+  JsonFields f(json, "metric");
+  f.Get("enabled", &m->enabled);
+  f.Get("seed_max_rms_px", &m->seed_max_rms_px);
+  f.Get("seed_min_side_px", &m->seed_min_side_px);
+  f.Get("max_marker_rms_px", &m->max_marker_rms_px);
+  f.Get("marker_sigma_px", &m->marker_sigma_px);
+  f.Get("marker_huber_px", &m->marker_huber_px);
+  f.Get("assist_weight", &m->assist_weight);
+  f.Get("scale_min_observations", &m->scale_min_observations);
+  f.Get("scale_min_keyframes", &m->scale_min_keyframes);
+  f.Get("scale_min_translation_m", &m->scale_min_translation_m);
+  f.Get("scale_max_residual_ratio", &m->scale_max_residual_ratio);
+  f.Get("registration_min_keyframes", &m->registration_min_keyframes);
+  f.Get("registration_min_baseline_m", &m->registration_min_baseline_m);
+  f.Get("registration_max_disagreement_m", &m->registration_max_disagreement_m);
+  f.Get("registration_max_disagreement_deg", &m->registration_max_disagreement_deg);
+  f.Get("seeded_keyframe_baseline_ratio", &m->seeded_keyframe_baseline_ratio);
+  f.Get("min_map_points_for_orb", &m->min_map_points_for_orb);
+  f.Finish();
+  if (!(m->marker_sigma_px > 0) || !(m->marker_huber_px > 0) || !(m->max_marker_rms_px > 0))
+    throw ConfigError("metric: marker_sigma_px, marker_huber_px and max_marker_rms_px must be positive");
+  if (m->assist_weight < 0 || m->assist_weight > 1) throw ConfigError("metric.assist_weight must be in [0, 1]");
+  if (m->scale_min_keyframes < 2 || m->registration_min_keyframes < 1)
+    throw ConfigError("metric: scale_min_keyframes must be >= 2 and registration_min_keyframes >= 1");
+}
+
 }  // namespace
 
 RunConfig RunConfig::FromJson(const nlohmann::json& json) {
@@ -73,6 +120,12 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json) {
   f.Get("threads", &config.threads);
   if (const auto* a = f.Child("admission")) ReadAdmission(*a, &config.admission);
   if (const auto* r = f.Child("marker_map")) ReadReconstruction(*r, &config.reconstruction);
+  if (const auto* m = f.Child("metric")) ReadMetric(*m, &config.metric);
+  if (const auto* o = f.Child("output")) {
+    JsonFields output(*o, "output");
+    output.Get("arbitrary_scale", &config.publish_arbitrary_scale);
+    output.Finish();
+  }
   // Every detector section may be present (a profile can tune several); the chosen one is used.
   for (const char* section : {"aruco", "apriltag", "plugin"}) {
     if (const auto* d = f.Child(section)) {
@@ -96,7 +149,9 @@ nlohmann::json RunConfig::ToJson() const {
                          {"detector", detector},
                          {"threads", threads},
                          {"admission", AdmissionJson(admission)},
-                         {"marker_map", ReconstructionJson(reconstruction)}};
+                         {"marker_map", ReconstructionJson(reconstruction)},
+                         {"metric", MetricJson(metric)},
+                         {"output", {{"arbitrary_scale", publish_arbitrary_scale}}}};
   // The detector's effective section, its defaults included.
   json[DetectorSection(detector)] = CreateMarkerDetector(detector, detector_config)->config();
   return json;

@@ -8,15 +8,18 @@
 
 #include "monotag/frontend/marker_admission.h"
 #include "monotag/tracker/marker_reconstruction.h"
+#include "monotag/tracker/marker_tracking.h"
 
 namespace monotag::cli {
 
 struct RunConfig {
-  std::string mode = "markers";   // full | markers | orb
+  std::string mode = "full";      // full | markers | orb
   std::string detector = "aruco";  // aruco | apriltag | path to a plugin .so
   nlohmann::json detector_config = nlohmann::json::object();  // the detector's own section
   AdmissionOptions admission;
   MarkerReconstructionOptions reconstruction;
+  MetricOptions metric;                  // mode full
+  bool publish_arbitrary_scale = false;  // mode full: also publish maps that never became metric
   int threads = 2;
 
   // Throws ConfigError for unknown keys and invalid values, naming the key.

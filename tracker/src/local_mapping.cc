@@ -85,23 +85,15 @@ int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, co
   return created;
 }
 
-LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
-                                        const LocalBundleOptions& options) {
+namespace {
+
+// Bundle adjustment of the `local` keyframes (free, except the gauge) with every point they
+// see, the keyframes in `fixed` holding the window, and in a metric map the registered
+// markers they see. Writes values back and drops the observations the solve cannot explain.
+LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vector<KeyFrameId>& local,
+                                  std::set<KeyFrameId> fixed, const LocalBundleOptions& options) {
   LocalBundleResult result;
   const KeyFrameId gauge = map->keyframes().begin()->first;
-  std::vector<KeyFrameId> local = {keyframe};
-  for (const KeyFrameId k : map->CovisibleKeyFrames(keyframe)) local.push_back(k);
-  std::set<KeyFrameId> fixed;
-  if (map->metric()) {
-    // Markers link keyframes that share no points (a marker-seeded map before ORB points):
-    // the temporal neighbours join the window, the keyframe before them holds it.
-    auto it = map->keyframes().find(keyframe);
-    for (int n = 0; n < options.temporal_neighbours && it != map->keyframes().begin(); ++n) {
-      --it;
-      if (std::find(local.begin(), local.end(), it->first) == local.end()) local.push_back(it->first);
-    }
-    if (it != map->keyframes().begin()) fixed.insert(std::prev(it)->first);
-  }
   std::set<MapPointId> local_points;
   for (const KeyFrameId k : local)
     for (const MapPointId p : map->keyframe(k).point_of_keypoint)
@@ -199,6 +191,32 @@ LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrame
   for (const KeyFrameId k : local) map->UpdateConnections(k);
   map->BumpRevision();
   return result;
+}
+
+}  // namespace
+
+LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
+                                        const LocalBundleOptions& options) {
+  std::vector<KeyFrameId> local = {keyframe};
+  for (const KeyFrameId k : map->CovisibleKeyFrames(keyframe)) local.push_back(k);
+  std::set<KeyFrameId> fixed;
+  if (map->metric()) {
+    // Markers link keyframes that share no points (a marker-seeded map before ORB points):
+    // the temporal neighbours join the window, the keyframe before them holds it.
+    auto it = map->keyframes().find(keyframe);
+    for (int n = 0; n < options.temporal_neighbours && it != map->keyframes().begin(); ++n) {
+      --it;
+      if (std::find(local.begin(), local.end(), it->first) == local.end()) local.push_back(it->first);
+    }
+    if (it != map->keyframes().begin()) fixed.insert(std::prev(it)->first);
+  }
+  return AdjustKeyFrames(camera, map, local, fixed, options);
+}
+
+LocalBundleResult GlobalBundleAdjustment(const Camera& camera, Map* map, const LocalBundleOptions& options) {
+  std::vector<KeyFrameId> all;
+  for (const auto& [id, kf] : map->keyframes()) all.push_back(id);
+  return AdjustKeyFrames(camera, map, all, {}, options);
 }
 
 }  // namespace monotag

@@ -5,7 +5,6 @@
 #include <limits>
 
 #include "monotag/backend/joint_bundle_adjustment.h"
-#include "monotag/core/alignment.h"
 
 namespace monotag {
 namespace {
@@ -291,13 +290,20 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
 
 MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOptions& options) {
   MetricisationResult result;
-  std::map<int, std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>> centres;  // marker -> (map, marker frame)
+  struct Correspondence {
+    Eigen::Vector3d centre_map, centre_marker;
+    Eigen::Quaterniond map_from_camera, marker_from_camera;
+  };
+  std::map<int, std::vector<Correspondence>> centres;  // per marker, one per keyframe
   int keyframes_with_evidence = 0;
   for (const auto& [id, kf] : map->keyframes()) {
     bool any = false;
     for (const KeyFrameMarker& m : kf.markers) {
       if (m.weight < 1.0 || !m.resolved) continue;
-      centres[m.id].push_back({kf.camera_from_world.Inverse().translation, m.camera_from_marker[0].Inverse().translation});
+      const Rigid3d map_from_camera = kf.camera_from_world.Inverse();
+      const Rigid3d marker_from_camera = m.camera_from_marker[0].Inverse();
+      centres[m.id].push_back({map_from_camera.translation, marker_from_camera.translation, map_from_camera.rotation,
+                               marker_from_camera.rotation});
       ++result.observations;
       any = true;
     }
@@ -317,33 +323,50 @@ MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOpt
     result.reason = "too_few_keyframes_on_one_anchor";
     return result;
   }
-  std::vector<Eigen::Vector3d> source, target;
-  for (const auto& [in_map, in_marker] : list) {
-    source.push_back(in_map);
-    target.push_back(in_marker);
-  }
-  for (const auto& a : target)
-    for (const auto& b : target) result.translation_m = std::max(result.translation_m, (a - b).norm());
+  for (const Correspondence& a : list)
+    for (const Correspondence& b : list)
+      result.translation_m = std::max(result.translation_m, (a.centre_marker - b.centre_marker).norm());
   if (result.translation_m < options.scale_min_translation_m) {
     result.reason = "too_little_marker_translation";
     return result;
   }
-  const std::optional<Sim3d> marker_from_map = AlignUmeyama(source, target, true);
-  if (!marker_from_map) {
+  // Rotation from the camera orientations (a short, nearly straight path leaves the centres
+  // alone blind to rotations about it), then scale and translation from the centres.
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (const Correspondence& c : list) {
+    Eigen::Quaterniond q = c.marker_from_camera * c.map_from_camera.conjugate();
+    if (sum.dot(q.coeffs()) < 0) q.coeffs() *= -1.0;
+    sum += q.coeffs();
+  }
+  const Eigen::Quaterniond rotation = Eigen::Quaterniond(sum).normalized();
+  Eigen::Vector3d mean_map = Eigen::Vector3d::Zero(), mean_marker = Eigen::Vector3d::Zero();
+  for (const Correspondence& c : list) {
+    mean_map += c.centre_map / static_cast<double>(list.size());
+    mean_marker += c.centre_marker / static_cast<double>(list.size());
+  }
+  double numerator = 0.0, denominator = 0.0;
+  for (const Correspondence& c : list) {
+    const Eigen::Vector3d rotated = rotation * (c.centre_map - mean_map);
+    numerator += rotated.dot(c.centre_marker - mean_marker);
+    denominator += rotated.squaredNorm();
+  }
+  if (!(denominator > 0) || !(numerator > 0)) {
     result.reason = "degenerate_alignment";
     return result;
   }
-  double sum = 0.0;
-  for (size_t i = 0; i < source.size(); ++i) sum += ((*marker_from_map) * source[i] - target[i]).squaredNorm();
-  result.residual_m = std::sqrt(sum / source.size());
-  result.scale = marker_from_map->scale();
+  const double scale = numerator / denominator;
+  const Sim3d marker_from_map(scale, rotation, mean_marker - scale * (rotation * mean_map));
+  double squared = 0.0;
+  for (const Correspondence& c : list) squared += (marker_from_map * c.centre_map - c.centre_marker).squaredNorm();
+  result.residual_m = std::sqrt(squared / list.size());
+  result.scale = scale;
   if (result.residual_m > options.scale_max_residual_ratio * result.translation_m) {
     result.reason = "inconsistent_marker_translation";
     return result;
   }
   // Commit atomically: apply, check the anchor is explained in every keyframe, else restore.
   const Map backup = *map;
-  map->ApplySimilarity(*marker_from_map);
+  map->ApplySimilarity(marker_from_map);
   MarkerLandmark& anchor = map->mutable_marker(best);
   anchor.id = best;
   anchor.world_from_marker = Rigid3d();

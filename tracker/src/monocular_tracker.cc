@@ -347,6 +347,10 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
     need_keyframe = frames_since_keyframe_ >= options_.keyframe_interval ||
                     tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_;
   }
+  if (need_keyframe && seeded && static_cast<int>(map.map_points().size()) < options_.metric.min_map_points_for_orb) {
+    if (SeedStructure(&map, current, tracked.camera_from_world)) return;
+    need_keyframe = false;  // no parallax for structure yet: the marker pose stands alone
+  }
   if (!need_keyframe) {
     map.SetFrameAnchor(FrameId(current.frame),
                        {reference_keyframe_,
@@ -386,6 +390,52 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
   frames_since_keyframe_ = 0;
 }
 
+bool MonocularTracker::SeedStructure(Map* map, const PendingFrame& current, const Rigid3d& camera_from_world) {
+  const KeyFrameId reference = reference_keyframe_;
+  const Rigid3d reference_from_world = map->keyframe(reference).camera_from_world;
+  std::vector<OrbDescriptor> descriptors;
+  for (const KeyPointObservation& k : map->keyframe(reference).keypoints) descriptors.push_back(k.descriptor);
+  const auto matches = MatchBruteForce(descriptors, current.features.descriptors);
+  if (static_cast<int>(matches.size()) < options_.min_initialization_matches) return false;
+  std::vector<Eigen::Vector2d> first, second;
+  for (const auto& m : matches) {
+    first.push_back(map->keyframe(reference).keypoints[m.first].pixel);
+    second.push_back(current.features.keypoints[m.second].pixel);
+  }
+  const TwoViewResult two_view = InitializeTwoView(camera_, first, second, options_.initialization);
+  if (!two_view.success) return false;
+  const double baseline =
+      (camera_from_world.Inverse().translation - reference_from_world.Inverse().translation).norm();
+  const double scale = baseline / two_view.second_from_first.translation.norm();
+  Rigid3d second_from_first = two_view.second_from_first;
+  second_from_first.translation *= scale;
+  const KeyFrameId keyframe = MakeKeyFrame(map, current, second_from_first * reference_from_world);
+  map->mutable_keyframe(keyframe).markers = current.markers;
+  const Rigid3d world_from_reference = reference_from_world.Inverse();
+  int created = 0;
+  for (size_t i = 0; i < matches.size(); ++i) {
+    if (!two_view.triangulated[i] || map->keyframe(reference).point_of_keypoint[matches[i].first].valid()) continue;
+    const MapPointId p =
+        map->AddMapPoint(world_from_reference * (scale * two_view.points[i]), descriptors[matches[i].first], reference);
+    map->AddObservation(reference, matches[i].first, p);
+    map->AddObservation(keyframe, matches[i].second, p);
+    ++created;
+  }
+  map->UpdateConnections(reference);
+  map->UpdateConnections(keyframe);
+  LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
+  events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
+                     "two-view structure (" + two_view.model + ", parallax " + std::to_string(two_view.parallax_deg) +
+                         " deg): " + std::to_string(created) + " points at the marker baseline " +
+                         std::to_string(baseline) + " m"});
+  UpdateMetricState(map, current);
+  last_pose_ = map->keyframe(keyframe).camera_from_world;
+  reference_keyframe_ = keyframe;
+  reference_tracked_ = created;
+  frames_since_keyframe_ = 0;
+  return true;
+}
+
 void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) {
   if (!options_.metric.enabled) return;
   if (!map->metric()) {
@@ -397,7 +447,7 @@ void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) 
                              " keyframes, " + std::to_string(result.observations) + " observations, translation " +
                              std::to_string(result.translation_m) + " m, scale " + std::to_string(result.scale) +
                              ", residual " + std::to_string(result.residual_m) + " m"});
-      LocalBundleAdjustment(camera_, map, map->keyframes().rbegin()->first, options_.local_bundle);
+      GlobalBundleAdjustment(camera_, map, options_.local_bundle);
     } else if (result.reason != last_metricisation_reason_ && result.reason != "too_few_marker_observations") {
       events_.push_back({"metricisation_rejected", current.frame, current.timestamp_ns, current_map_, result.reason});
     }
@@ -408,6 +458,20 @@ void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) 
   RegisterAnchors(camera_, map, options_.metric, &details);
   for (const std::string& detail : details)
     events_.push_back({"anchor_registration", current.frame, current.timestamp_ns, current_map_, detail});
+}
+
+void MonocularTracker::Finish() {
+  if (options_.final_bundle_iterations <= 0) return;
+  LocalBundleOptions options = options_.local_bundle;
+  options.bundle.max_iterations = options_.final_bundle_iterations;
+  for (const auto& map : atlas_.maps()) {
+    if (map->keyframes().size() < 2) continue;
+    const LocalBundleResult result = GlobalBundleAdjustment(camera_, map.get(), options);
+    events_.push_back({"final_optimization", frames_.empty() ? -1 : frames_.back().frame,
+                       frames_.empty() ? 0 : frames_.back().timestamp_ns, static_cast<int>(map->id().value()),
+                       std::to_string(result.free_keyframes) + " keyframes, " + std::to_string(result.points) +
+                           " points, " + std::to_string(result.markers) + " markers"});
+  }
 }
 
 std::optional<Rigid3d> MonocularTracker::CameraFromWorld(const TrackedFrame& frame) const {

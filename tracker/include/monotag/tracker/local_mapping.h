@@ -45,4 +45,8 @@ struct LocalBundleResult {
 LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
                                         const LocalBundleOptions& options = {});
 
+// Every keyframe, point and registered marker of the map (the gauge keyframe fixed): after
+// metricisation and as the final optimisation of a run.
+LocalBundleResult GlobalBundleAdjustment(const Camera& camera, Map* map, const LocalBundleOptions& options = {});
+
 }  // namespace monotag

@@ -19,7 +19,7 @@ namespace monotag {
 struct MetricOptions {
   bool enabled = true;               // false: static markers are ignored (ORB only)
   double seed_max_rms_px = 1.0;      // a strong anchor observation may seed a metric map
-  double seed_min_side_px = 30.0;
+  double seed_min_side_px = 20.0;
   double max_marker_rms_px = 2.5;    // a marker-supported pose explains its markers within it
   double marker_sigma_px = 0.5;
   double marker_huber_px = 2.0;
@@ -32,9 +32,10 @@ struct MetricOptions {
   double registration_min_baseline_m = 0.02;
   double registration_max_disagreement_m = 0.02;  // plus 3 % of the viewing distance
   double registration_max_disagreement_deg = 5.0;
-  // Before ORB points exist (a marker-seeded map): a new keyframe once the camera moved by
-  // this fraction of its distance to the markers, so that triangulation has parallax.
-  double seeded_keyframe_baseline_ratio = 0.05;
+  // Before ORB points exist (a marker-seeded map): two-view structure is tried once the
+  // camera moved by this fraction of its distance to the markers (the two-view checks then
+  // decide whether the parallax suffices).
+  double seeded_keyframe_baseline_ratio = 0.02;
   int min_map_points_for_orb = 50;
 };
 

@@ -36,6 +36,7 @@ struct MonocularTrackerOptions {
   int max_lost_frames = 15;         // then the next initialisation starts a new map
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
   int min_relocalization_inliers = 30;
+  int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
   MetricOptions metric;
 };
 
@@ -73,6 +74,10 @@ class MonocularTracker {
   // `markers`: null for a run without markers (ORB only).
   void ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray, const FrameMarkerInput* markers = nullptr);
 
+  // The final optimisation: a global bundle adjustment of every map. Frames follow their
+  // keyframes, so every published pose benefits.
+  void Finish();
+
   const Atlas& atlas() const { return atlas_; }
   const std::vector<TrackedFrame>& frames() const { return frames_; }
   const std::vector<TrackerEvent>& events() const { return events_; }
@@ -93,6 +98,11 @@ class MonocularTracker {
   void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
   void Track(const PendingFrame& current, TrackedFrame* record);
   void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked, bool seeded);
+  // A marker-seeded map gets its first ORB structure from a two-view reconstruction between
+  // its last keyframe and this frame (relative rotation and points from the images, which
+  // marker poses alone give far less precisely), at the scale of the marker-measured
+  // baseline. True when the keyframe was made.
+  bool SeedStructure(Map* map, const PendingFrame& current, const Rigid3d& camera_from_world);
   // Metricisation attempts (arbitrary maps) and anchor registration (metric maps) after a keyframe.
   void UpdateMetricState(Map* map, const PendingFrame& current);
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);

@@ -1,0 +1,107 @@
+// End to end: `monotag run` in mode full (marker-aided metric SLAM) on rendered recordings.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "monotag/core/file_io.h"
+#include "monotag/core/trajectory.h"
+#include "monotag/eval/evaluate.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+
+int Monotag(const std::string& arguments) {
+  const std::string command = std::string(MONOTAG_BINARY) + " -v 0 " + arguments + " > /dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+fs::path Temp(const std::string& name) { return fs::temp_directory_path() / ("monotag_full_" + name); }
+
+nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadTextFile(path.string())); }
+
+std::vector<nlohmann::json> ReadLines(const fs::path& path) {
+  std::vector<nlohmann::json> lines;
+  ForEachDataLine(path.string(), [&](const std::string& line, int) { lines.push_back(nlohmann::json::parse(line)); });
+  return lines;
+}
+
+bool HasEvent(const fs::path& out, const std::string& type) {
+  for (const auto& e : ReadLines(out / "events.jsonl"))
+    if (e["type"] == type) return true;
+  return false;
+}
+
+// Issue 5 on desk_loop: metric from the first admitted marker (marker-seeded), SE(3) ATE
+// without any scale fitted <= 1 cm, >= 98 % valid frames, scale within 0.5 % of 1.
+TEST(FullRun, DeskLoopIsMetricFromTheFirstMarker) {
+  const fs::path rec = Temp("desk_rec"), out = Temp("desk_out"), again = Temp("desk_again");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 150 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force"), 0);
+  const eval::EvalReport report =
+      eval::Evaluate(eval::ReadEstimate(out.string()), ReadTumTrajectory((rec / "gt" / "camera.tum").string()), {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  const eval::MapReport& map = report.maps[0];
+  const nlohmann::json summary = ReadJson(out / "summary.json");
+  std::printf("desk_loop full: %d of 150 frames, SE(3) ATE %.2f mm, Sim(3) scale %.4f\n", map.frames,
+              map.ate_rmse_m * 1000, map.sim3_scale);
+  EXPECT_EQ(map.align, "se3");
+  EXPECT_LE(map.ate_rmse_m, 0.01);
+  EXPECT_NEAR(map.sim3_scale, 1.0, 0.005);
+  EXPECT_GE(summary["valid_fraction_after_first_marker"].get<double>(), 0.98);
+  EXPECT_GT(summary["valid_fraction_by_source"]["marker+orb"].get<double>(), 0.5);
+  EXPECT_TRUE(HasEvent(out, "initialization"));
+  EXPECT_TRUE(HasEvent(out, "anchor_registration"));
+  for (const auto& frame : ReadLines(out / "frames.jsonl")) {
+    if (!frame["camera"]["valid"]) continue;
+    EXPECT_EQ(frame["camera"]["metric_state"], "metric");
+    EXPECT_NE(frame["camera"]["anchor_consistency"]["status"], "conflict");
+  }
+  // The second anchor is registered, never merely assumed.
+  const nlohmann::json markers = ReadJson(out / "marker_map.json")["maps"][0]["markers"];
+  ASSERT_EQ(markers.size(), 2u);
+  for (const auto& m : markers) EXPECT_EQ(m["state"], "registered");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --frames 0:60 --out " + again.string() + " --force"), 0);
+  const fs::path third = Temp("desk_third");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --frames 0:60 --out " + third.string() + " --force"), 0);
+  EXPECT_TRUE(ReadTextFile((again / "frames.jsonl").string()) == ReadTextFile((third / "frames.jsonl").string()));
+}
+
+// Without a seed (the seeding gate made unreachable) the map starts at arbitrary scale and
+// becomes metric by metricisation; the frames captured before it are metric in the end.
+TEST(FullRun, ArbitraryMapIsMetricisedAndEarlierFramesFollow) {
+  const fs::path rec = Temp("metricise_rec"), out = Temp("metricise_out");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 120 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force --set metric.seed_min_side_px=1e9"), 0);
+  EXPECT_TRUE(HasEvent(out, "metricisation"));
+  const eval::EvalReport report =
+      eval::Evaluate(eval::ReadEstimate(out.string()), ReadTumTrajectory((rec / "gt" / "camera.tum").string()), {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  std::printf("desk_loop metricised: %d of 120 frames, SE(3) ATE %.2f mm, Sim(3) scale %.4f\n", report.maps[0].frames,
+              report.maps[0].ate_rmse_m * 1000, report.maps[0].sim3_scale);
+  EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
+  EXPECT_NEAR(report.maps[0].sim3_scale, 1.0, 0.01);
+  EXPECT_GT(ReadJson(out / "summary.json")["metric_recovered_later"].get<int>(), 0);
+}
+
+// A map that never sees an anchor has no scale: nothing is published and the summary says why.
+TEST(FullRun, NoMarkersPublishesNothingAndSaysWhy) {
+  const fs::path rec = Temp("nomarkers_rec"), out = Temp("nomarkers_out");
+  ASSERT_EQ(Monotag("synth --scenario no_markers --frames 40 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force"), 0);
+  const nlohmann::json summary = ReadJson(out / "summary.json");
+  EXPECT_EQ(summary["valid_frames"], 0);
+  EXPECT_GT(summary["invalid_reasons"]["map_not_metric"].get<int>(), 0);
+  EXPECT_TRUE(summary.contains("no_pose_because"));
+  EXPECT_FALSE(fs::exists(out / "maps" / "map_0.tum"));
+  const fs::path published = Temp("nomarkers_published");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + published.string() + " --force --set output.arbitrary_scale=true"),
+            0);
+  EXPECT_GT(ReadJson(published / "summary.json")["valid_frames"].get<int>(), 0);
+}
+
+}  // namespace
+}  // namespace monotag

@@ -1,0 +1,242 @@
+#include "slam_run.h"
+
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <map>
+#include <optional>
+
+#include "frame_record.h"
+#include "marker_front_end.h"
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/core/logging.h"
+#include "monotag/core/trajectory.h"
+#include "monotag/tracker/monocular_tracker.h"
+#include "progress.h"
+
+namespace monotag::cli {
+namespace fs = std::filesystem;
+namespace {
+
+std::string MapName(int map) { return "map_" + std::to_string(map); }
+
+struct TrackedRun {
+  std::optional<Camera> camera;
+  std::unique_ptr<MonocularTracker> tracker;
+  std::vector<FrameRecord> records;  // marker blocks filled
+  std::vector<std::vector<AdmittedMarker>> static_markers;
+  int frames_with_admitted = 0;
+  int64_t first_admitted_frame = -1;
+  int cache_hits = 0;
+  double tracking_s = 0.0;
+  double final_optimization_s = 0.0;
+};
+
+TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup* setup, Recording* recording,
+                 const std::string& staged_path) {
+  TrackedRun run;
+  std::optional<MarkerFrontEnd> front_end;
+  if (setup) front_end.emplace(*setup, staged_path + "/observations.jsonl");
+  MonocularTrackerOptions options;
+  options.metric = config.metric;
+  if (!setup) options.metric.enabled = false;
+  const auto [first_frame, end_frame] = ParseFrameRange(args.frames);
+  Progress progress(config.mode);
+  RecordingFrame frame;
+  const int64_t count = recording->frames->frame_count();
+  while (recording->frames->Next(&frame)) {
+    if (frame.index < first_frame) continue;
+    if (end_frame >= 0 && frame.index >= end_frame) break;
+    if (!run.camera) {
+      run.camera = recording->camera->ScaledTo(frame.image.width, frame.image.height);
+      run.tracker = std::make_unique<MonocularTracker>(*run.camera, options);
+    }
+    FrameRecord record;
+    record.frame = frame.index;
+    record.timestamp_ns = frame.timestamp_ns;
+    std::vector<AdmittedMarker> statics;
+    if (front_end) {
+      FrameMarkerResult seen = front_end->Process(frame, *run.camera);
+      FrameMarkerInput input;
+      input.anchors = StaticMarkerEvidence(seen.static_markers, config.metric);
+      input.mask_regions = std::move(seen.quads);
+      const bool admitted = std::any_of(seen.static_markers.begin(), seen.static_markers.end(),
+                                        [](const AdmittedMarker& m) { return m.accepted; });
+      run.frames_with_admitted += admitted;
+      if (admitted && run.first_admitted_frame < 0) run.first_admitted_frame = frame.index;
+      const auto start = Clock::now();
+      run.tracker->ProcessFrame(frame.index, frame.timestamp_ns, frame.image, &input);
+      run.tracking_s += Seconds(start);
+      record.markers = std::move(seen.records);
+      statics = std::move(seen.static_markers);
+    } else {
+      const auto start = Clock::now();
+      run.tracker->ProcessFrame(frame.index, frame.timestamp_ns, frame.image);
+      run.tracking_s += Seconds(start);
+    }
+    run.records.push_back(std::move(record));
+    run.static_markers.push_back(std::move(statics));
+    progress.Update(static_cast<int>(frame.index + 1), static_cast<int>(end_frame >= 0 ? end_frame : count));
+  }
+  progress.Finish();
+  if (!run.camera)
+    throw IoError("recording '" + args.input + "' has no frames" + (args.frames.empty() ? "" : " in " + args.frames));
+  const auto final_start = Clock::now();
+  run.tracker->Finish();
+  run.final_optimization_s = Seconds(final_start);
+  if (front_end) run.cache_hits = front_end->cache_hits();
+  return run;
+}
+
+nlohmann::json MarkerMapJson(const Atlas& atlas) {
+  nlohmann::json json = {{"schema", "monotag.marker_map/1"}, {"maps", nlohmann::json::array()}};
+  for (size_t m = 0; m < atlas.maps().size(); ++m) {
+    const Map& map = *atlas.maps()[m];
+    nlohmann::json markers = nlohmann::json::array();
+    for (const auto& [id, marker] : map.markers()) {
+      int observations = 0;
+      for (const auto& [k, kf] : map.keyframes())
+        for (const KeyFrameMarker& o : kf.markers) observations += o.id == id;
+      markers.push_back({{"id", id}, {"side_m", marker.side_m}, {"state", marker.registered ? "registered" : "candidate"},
+                         {"world_from_marker", marker.registered ? PoseToJson(marker.world_from_marker) : nlohmann::json()},
+                         {"keyframe_observations", observations}});
+    }
+    json["maps"].push_back({{"map_id", MapName(static_cast<int>(m))}, {"metric", map.metric()}, {"markers", markers}});
+  }
+  return json;
+}
+
+void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* setup, const TrackedRun& run,
+            double total_start_s, Clock::time_point start, const std::string& out) {
+  const auto export_start = Clock::now();
+  const MonocularTracker& tracker = *run.tracker;
+  const Atlas& atlas = tracker.atlas();
+  const bool publish_arbitrary = config.mode == "orb" || config.publish_arbitrary_scale;
+  const size_t num_maps = atlas.maps().size();
+  std::vector<Trajectory> trajectories(num_maps);
+  std::map<std::string, int> invalid_reasons, valid_by_source;
+  std::vector<int> valid_per_map(num_maps, 0);
+  int valid = 0, valid_after_first_marker = 0, recovered_later = 0;
+  std::string frames_jsonl;
+  for (size_t i = 0; i < tracker.frames().size(); ++i) {
+    const TrackedFrame& t = tracker.frames()[i];
+    FrameRecord record = run.records[i];
+    CameraRecord& c = record.camera;
+    c.reason = t.reason;
+    const auto camera_from_world = tracker.CameraFromWorld(t);
+    const bool metric = t.map >= 0 && atlas.maps()[t.map]->metric();
+    if (t.map >= 0) {
+      c.map_id = MapName(t.map);
+      c.map_revision = atlas.maps()[t.map]->revision();
+      c.metric_state = metric ? "metric" : "arbitrary-scale";
+    }
+    if (camera_from_world && !metric && !publish_arbitrary) {
+      c.reason = "map_not_metric";  // its scale is unknown: not published (output.arbitrary_scale)
+    } else if (camera_from_world) {
+      c.valid = true;
+      c.world_from_camera = camera_from_world->Inverse();
+      c.source = t.source;
+      c.metric_recovered_later = metric && !t.metric_at_capture;
+      c.inliers = t.inliers;
+      c.rms_px = t.marker_rms_px;
+      if (metric) {
+        std::map<int, std::pair<Rigid3d, double>> anchors;
+        for (const auto& [id, marker] : atlas.maps()[t.map]->markers())
+          if (marker.registered) anchors[id] = {marker.world_from_marker, marker.side_m};
+        SetAnchorConsistency(*run.camera, run.static_markers[i], anchors, &c);
+      }
+      trajectories[t.map].push_back({t.timestamp_ns, c.world_from_camera});
+      ++valid_per_map[t.map];
+      ++valid_by_source[t.source];
+      recovered_later += c.metric_recovered_later;
+      valid_after_first_marker += run.first_admitted_frame >= 0 && t.frame >= run.first_admitted_frame;
+      ++valid;
+    }
+    if (!c.valid) ++invalid_reasons[c.reason];
+    frames_jsonl += FrameRecordToJson(record).dump() + "\n";
+  }
+  WriteFileAtomically(out + "/frames.jsonl", frames_jsonl);
+  fs::create_directories(out + "/maps");
+  nlohmann::json maps = nlohmann::json::array();
+  for (size_t m = 0; m < num_maps; ++m) {
+    const Map& map = *atlas.maps()[m];
+    const bool published = map.metric() || publish_arbitrary;
+    // Maps never aligned to metric are exported on their own, never in one frame with others.
+    if (published) WriteTumTrajectory(out + "/maps/" + MapName(static_cast<int>(m)) + ".tum", trajectories[m]);
+    int registered = 0;
+    for (const auto& [id, marker] : map.markers()) registered += marker.registered;
+    maps.push_back({{"map_id", MapName(static_cast<int>(m))}, {"metric", map.metric()}, {"published", published},
+                    {"valid_frames", valid_per_map[m]}, {"keyframes", map.keyframes().size()},
+                    {"map_points", map.map_points().size()}, {"registered_anchors", registered}});
+  }
+  if (setup) WriteFileAtomically(out + "/marker_map.json", Dump(MarkerMapJson(atlas)));
+  std::string events;
+  std::map<std::string, int> event_counts;
+  for (const TrackerEvent& e : tracker.events()) {
+    events += nlohmann::json({{"schema", "monotag.event/1"}, {"type", e.type}, {"committed", true}, {"frame", e.frame},
+                              {"timestamp_s", NsToSeconds(e.timestamp_ns)}, {"map_id", MapName(e.map)},
+                              {"detail", e.detail}})
+                  .dump() +
+              "\n";
+    ++event_counts[e.type];
+  }
+  WriteFileAtomically(out + "/events.jsonl", events);
+  const double n = static_cast<double>(std::max<size_t>(1, tracker.frames().size()));
+  nlohmann::json by_source = {{"orb", 0.0}, {"marker", 0.0}, {"marker+orb", 0.0}};
+  for (const auto& [source, count] : valid_by_source) by_source[source] = count / n;
+  nlohmann::json summary = {{"schema", "monotag.summary/1"},
+                            {"mode", config.mode},
+                            {"input", args.input},
+                            {"frames", tracker.frames().size()},
+                            {"valid_frames", valid},
+                            {"valid_fraction", valid / n},
+                            {"valid_fraction_by_source", by_source},
+                            {"metric_recovered_later", recovered_later},
+                            {"invalid_reasons", invalid_reasons},
+                            {"maps", maps},
+                            {"num_maps", num_maps},
+                            {"events", event_counts}};
+  if (setup) {
+    const int64_t after = run.first_admitted_frame < 0 ? 0 : static_cast<int64_t>(n) - run.first_admitted_frame;
+    summary["frames_with_admitted_marker"] = run.frames_with_admitted;
+    summary["first_admitted_marker_frame"] = run.first_admitted_frame;
+    summary["valid_fraction_after_first_marker"] = after > 0 ? static_cast<double>(valid_after_first_marker) / after : 0.0;
+    summary["observation_cache"] = {{"key", setup->cache_key}, {"reused_frames", run.cache_hits}};
+  }
+  summary["timings_s"] = {{"markers_and_reading", total_start_s - run.tracking_s - run.final_optimization_s},
+                          {"tracking", run.tracking_s},
+                          {"final_optimization", run.final_optimization_s},
+                          {"export", Seconds(export_start)},
+                          {"total", Seconds(start)}};
+  // Say why nothing was published, in words a user can act on.
+  if (valid == 0)
+    summary["no_pose_because"] =
+        invalid_reasons.count("map_not_metric")
+            ? "the visual map never became metric (no anchor observation strong enough to give its scale)"
+        : invalid_reasons.count("initialization_low_parallax") || invalid_reasons.count("initialization_too_few_points")
+            ? "the camera never moved enough for a monocular initialisation (no parallax)"
+            : "the monocular initialisation never succeeded";
+  WriteFileAtomically(out + "/summary.json", Dump(summary));
+  Log()->info("run: {} of {} frames valid, {} map(s)", valid, tracker.frames().size(), num_maps);
+}
+
+}  // namespace
+
+void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
+  const auto start = Clock::now();
+  std::optional<MarkerSetup> setup;
+  if (config.mode == "full") {
+    setup.emplace(PrepareMarkerSetup(args, std::move(config), recording));
+    config = setup->config;
+  }
+  StagedDirectory staged(args.out, args.force);
+  WriteFileAtomically(staged.path() + "/effective_config.json", Dump(config.ToJson()));
+  const MarkerSetup* markers = setup ? &*setup : nullptr;
+  const TrackedRun run = Track(args, config, markers, &recording, staged.path());
+  Export(args, config, markers, run, Seconds(start), start, staged.path());
+  staged.Commit();
+}
+
+}  // namespace monotag::cli
