@@ -60,6 +60,39 @@ void ReadReconstruction(const nlohmann::json& json, MarkerReconstructionOptions*
   if (!(r->bundle.sigma_px > 0) || !(r->bundle.huber_px > 0)) throw ConfigError("marker_map: ba_sigma_px and ba_huber_px must be positive");
 }
 
+nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
+  return {{"orb_features", t.orb.num_features},
+          {"keyframe_interval", t.keyframe_interval},
+          {"keyframe_inlier_ratio", t.keyframe_inlier_ratio},
+          {"search_radius_px", t.tracking.search_radius_px},
+          {"min_tracking_inliers", t.tracking.min_inliers},
+          {"min_parallax_deg", t.triangulation.min_parallax_deg},
+          {"triangulation_neighbours", t.triangulation_neighbours},
+          {"max_lost_frames", t.max_lost_frames},
+          {"relocalization_keyframes", t.relocalization_keyframes},
+          {"final_bundle_iterations", t.final_bundle_iterations}};
+}
+
+void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
+  JsonFields f(json, "tracker");
+  f.Get("orb_features", &t->orb.num_features);
+  f.Get("keyframe_interval", &t->keyframe_interval);
+  f.Get("keyframe_inlier_ratio", &t->keyframe_inlier_ratio);
+  f.Get("search_radius_px", &t->tracking.search_radius_px);
+  f.Get("min_tracking_inliers", &t->tracking.min_inliers);
+  f.Get("min_parallax_deg", &t->triangulation.min_parallax_deg);
+  f.Get("triangulation_neighbours", &t->triangulation_neighbours);
+  f.Get("max_lost_frames", &t->max_lost_frames);
+  f.Get("relocalization_keyframes", &t->relocalization_keyframes);
+  f.Get("final_bundle_iterations", &t->final_bundle_iterations);
+  f.Finish();
+  if (t->orb.num_features < 100 || t->keyframe_interval < 1 || t->tracking.min_inliers < 6 ||
+      !(t->tracking.search_radius_px > 0) || t->triangulation_neighbours < 1 || t->max_lost_frames < 0 ||
+      t->final_bundle_iterations < 0 || !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
+    throw ConfigError("tracker: orb_features >= 100, keyframe_interval >= 1, min_tracking_inliers >= 6, "
+                      "search_radius_px > 0, keyframe_inlier_ratio in (0, 1], the rest non-negative");
+}
+
 nlohmann::json MetricJson(const MetricOptions& m) {
   return {{"enabled", m.enabled},
           {"seed_max_rms_px", m.seed_max_rms_px},
@@ -120,6 +153,7 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json) {
   f.Get("threads", &config.threads);
   if (const auto* a = f.Child("admission")) ReadAdmission(*a, &config.admission);
   if (const auto* r = f.Child("marker_map")) ReadReconstruction(*r, &config.reconstruction);
+  if (const auto* t = f.Child("tracker")) ReadTracker(*t, &config.tracker);
   if (const auto* m = f.Child("metric")) ReadMetric(*m, &config.metric);
   if (const auto* o = f.Child("output")) {
     JsonFields output(*o, "output");
@@ -150,6 +184,7 @@ nlohmann::json RunConfig::ToJson() const {
                          {"threads", threads},
                          {"admission", AdmissionJson(admission)},
                          {"marker_map", ReconstructionJson(reconstruction)},
+                         {"tracker", TrackerJson(tracker)},
                          {"metric", MetricJson(metric)},
                          {"output", {{"arbitrary_scale", publish_arbitrary_scale}}}};
   // The detector's effective section, its defaults included.

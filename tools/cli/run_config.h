@@ -9,6 +9,7 @@
 #include "monotag/frontend/marker_admission.h"
 #include "monotag/tracker/marker_reconstruction.h"
 #include "monotag/tracker/marker_tracking.h"
+#include "monotag/tracker/monocular_tracker.h"
 
 namespace monotag::cli {
 
@@ -18,6 +19,7 @@ struct RunConfig {
   nlohmann::json detector_config = nlohmann::json::object();  // the detector's own section
   AdmissionOptions admission;
   MarkerReconstructionOptions reconstruction;
+  MonocularTrackerOptions tracker;       // modes full and orb (its `metric` part: see below)
   MetricOptions metric;                  // mode full
   bool publish_arbitrary_scale = false;  // mode full: also publish maps that never became metric
   int threads = 2;

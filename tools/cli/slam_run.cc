@@ -39,7 +39,7 @@ TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup
   TrackedRun run;
   std::optional<MarkerFrontEnd> front_end;
   if (setup) front_end.emplace(*setup, staged_path + "/observations.jsonl");
-  MonocularTrackerOptions options;
+  MonocularTrackerOptions options = config.tracker;
   options.metric = config.metric;
   if (!setup) options.metric.enabled = false;
   const auto [first_frame, end_frame] = ParseFrameRange(args.frames);

@@ -371,8 +371,9 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
   std::vector<KeyFrameId> neighbours = map->CovisibleKeyFrames(keyframe);
   if (static_cast<int>(neighbours.size()) > options_.triangulation_neighbours)
     neighbours.resize(options_.triangulation_neighbours);
-  if (seeded || neighbours.size() < 2) {
-    // Without covisibility yet, the previous keyframes are the triangulation partners.
+  {
+    // The previous keyframes see the newest part of the scene (after a fast turn they are
+    // not the most covisible ones), and are the only partners before covisibility exists.
     auto it = map->keyframes().find(keyframe);
     for (int n = 0; n < 3 && it != map->keyframes().begin(); ++n) {
       --it;
