@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "monotag/core/file_io.h"
@@ -85,6 +87,55 @@ TEST(FullRun, ArbitraryMapIsMetricisedAndEarlierFramesFollow) {
   EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
   EXPECT_NEAR(report.maps[0].sim3_scale, 1.0, 0.01);
   EXPECT_GT(ReadJson(out / "summary.json")["metric_recovered_later"].get<int>(), 0);
+}
+
+// One small marker, first seen obliquely (resolved), then fronto-parallel (IPPE-ambiguous,
+// unresolved) for most of the run: the published camera never steps further than the true
+// camera by more than 5 mm between consecutive frames (issue 5), and from the ambiguous view
+// alone nothing is published.
+TEST(FullRun, AmbiguousSmallMarkerNeverMakesThePoseJump) {
+  const fs::path scene_path = Temp("fronto_scene.json"), rec = Temp("fronto_rec"), out = Temp("fronto_out");
+  const fs::path desk_scene = Temp("desk_scene.json");
+  ASSERT_EQ(std::system((std::string(MONOTAG_BINARY) + " synth --scenario desk_loop --print-scene > " +
+                         desk_scene.string()).c_str()),
+            0);
+  nlohmann::json scene = ReadJson(desk_scene);
+  const double c = std::sqrt(0.5);  // the marker faces -y, towards the camera
+  scene["markers"] = {{{"id", 0}, {"side_m", 0.048},
+                       {"world_from_marker", {{"q_wxyz", {c, c, 0, 0}}, {"t_m", {0.0, 1.0, 1.25}}}}}};
+  const nlohmann::json look = {0.0, 1.0, 1.25};
+  scene["camera_path"] = {{{"t_s", 0.0}, {"position_m", {-0.3, 0.62, 1.3}}, {"look_at_m", look}},
+                          {{"t_s", 1.5}, {"position_m", {-0.2, 0.52, 1.27}}, {"look_at_m", look}},
+                          {{"t_s", 2.5}, {"position_m", {0.0, 0.45, 1.25}}, {"look_at_m", look}},
+                          {{"t_s", 4.0}, {"position_m", {0.03, 0.46, 1.24}}, {"look_at_m", look}}};
+  scene["frames"] = 120;
+  WriteFileAtomically(scene_path.string(), scene.dump());
+  ASSERT_EQ(Monotag("synth --scene " + scene_path.string() + " --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force"), 0);
+  int unresolved_frames = 0;
+  for (const auto& frame : ReadLines(out / "frames.jsonl"))
+    for (const auto& m : frame["markers"]) unresolved_frames += m["ambiguity"] == "unresolved";
+  EXPECT_GT(unresolved_frames, 40);  // the scene does exercise the ambiguity
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  const Trajectory estimate = ReadTumTrajectory((out / "maps" / "map_0.tum").string());
+  std::map<TimestampNs, Eigen::Vector3d> true_centre;
+  for (const auto& p : truth) true_centre[p.timestamp_ns] = p.world_from_body.translation;
+  ASSERT_GT(estimate.size(), 60u);
+  double worst_excess = 0.0;
+  for (size_t i = 1; i < estimate.size(); ++i) {
+    const auto a = true_centre.find(estimate[i - 1].timestamp_ns), b = true_centre.find(estimate[i].timestamp_ns);
+    ASSERT_TRUE(a != true_centre.end() && b != true_centre.end());
+    const double step = (estimate[i].world_from_body.translation - estimate[i - 1].world_from_body.translation).norm();
+    worst_excess = std::max(worst_excess, step - (b->second - a->second).norm());
+  }
+  std::printf("fronto-parallel marker: %zu frames published, worst step excess %.2f mm\n", estimate.size(),
+              worst_excess * 1000);
+  EXPECT_LE(worst_excess, 0.005);
+
+  // The fronto-parallel part alone: the marker is unresolved, so it seeds nothing.
+  const fs::path alone = Temp("fronto_alone");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --frames 80: --out " + alone.string() + " --force"), 0);
+  EXPECT_EQ(ReadJson(alone / "summary.json")["valid_frames"], 0);
 }
 
 // A map that never sees an anchor has no scale: nothing is published and the summary says why.
