@@ -9,12 +9,13 @@ monotag="${MONOTAG_BUILD_DIR:-$root/build}/tools/cli/monotag"
 work="${MONOTAG_DEMO_DIR:-$root/out/demo}"
 mkdir -p "$work"
 
-scenario="${1:-desk_loop}"
+scenario="${1:-two_stations}"
 echo "== rendering '$scenario' into $work/rec"
 "$monotag" synth --scenario "$scenario" --out "$work/rec" --force
-echo "== marker-only metric reconstruction (monotag run --mode markers)"
-"$monotag" run "$work/rec" --mode markers --out "$work/out" --force
+echo "== marker-aided metric SLAM (monotag run, mode full)"
+"$monotag" run "$work/rec" --out "$work/out" --force
 echo "== evaluation against the exact ground truth (SE(3), no scale fitted)"
 "$monotag" eval --est "$work/out" --ref "$work/rec/gt/camera.tum" \
   --json "$work/report.json" --plot "$work/plot.png" --force
-echo "== outputs: $work/out (frames.jsonl, maps/, marker_map.json, summary.json); report: $work/report.json; plot: $work/plot.png"
+echo "== outputs: $work/out (frames.jsonl, events.jsonl, maps/, marker_map.json, summary.json);" \
+  "report: $work/report.json; plot: $work/plot.png"
