@@ -41,7 +41,7 @@ add_dependencies(plugins_test monotag_example_detector monotag_wrong_abi_detecto
 
 monotag_add_test(backend_test
   SOURCES backend/marker_corner_error_test.cc backend/point_bundle_adjustment_test.cc
-    backend/joint_bundle_adjustment_test.cc
+    backend/joint_bundle_adjustment_test.cc backend/pose_graph_test.cc
   LIBS monotag::backend Ceres::ceres)
 
 monotag_add_test(e2e_test

@@ -5,7 +5,9 @@ add_library(monotag_tracker
   src/marker_tracking.cc
   src/frame_tracker.cc
   src/local_mapping.cc
+  src/loop_closing.cc
   src/monocular_tracker.cc
+  src/place_recognition.cc
   src/rigid_group_pose.cc
   src/two_view_initializer.cc
 )

@@ -53,6 +53,21 @@ void Map::EraseMapPoint(MapPointId point) {
   points_.erase(point);
 }
 
+void Map::ReplaceMapPoint(MapPointId from, MapPointId to) {
+  if (from == to) return;
+  const std::map<KeyFrameId, int> observations = map_point(from).observations;
+  for (const auto& [keyframe, index] : observations) {
+    RemoveObservation(keyframe, from);
+    if (!map_point(to).observations.count(keyframe)) AddObservation(keyframe, index, to);
+  }
+  points_.erase(from);
+}
+
+void Map::ScaleFrameAnchors(KeyFrameId reference, double factor) {
+  for (auto& [frame, anchor] : frame_anchors_)
+    if (anchor.reference == reference) anchor.camera_from_reference.translation *= factor;
+}
+
 void Map::UpdateConnections(KeyFrameId keyframe) {
   KeyFrame& kf = mutable_keyframe(keyframe);
   std::map<KeyFrameId, int> counts;

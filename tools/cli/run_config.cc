@@ -70,7 +70,9 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"triangulation_neighbours", t.triangulation_neighbours},
           {"max_lost_frames", t.max_lost_frames},
           {"relocalization_keyframes", t.relocalization_keyframes},
-          {"final_bundle_iterations", t.final_bundle_iterations}};
+          {"final_bundle_iterations", t.final_bundle_iterations},
+          {"loop_closure", t.loop.enabled},
+          {"loop_min_inliers", t.loop.min_inliers}};
 }
 
 void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
@@ -85,6 +87,8 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("max_lost_frames", &t->max_lost_frames);
   f.Get("relocalization_keyframes", &t->relocalization_keyframes);
   f.Get("final_bundle_iterations", &t->final_bundle_iterations);
+  f.Get("loop_closure", &t->loop.enabled);
+  f.Get("loop_min_inliers", &t->loop.min_inliers);
   f.Finish();
   if (t->orb.num_features < 100 || t->keyframe_interval < 1 || t->tracking.min_inliers < 6 ||
       !(t->tracking.search_radius_px > 0) || t->triangulation_neighbours < 1 || t->max_lost_frames < 0 ||

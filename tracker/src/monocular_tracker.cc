@@ -22,6 +22,9 @@ KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PendingFrame& frame, c
                             f.descriptors[i]});
   const KeyFrameId id = map->AddKeyFrame(std::move(kf));
   map->SetFrameAnchor(FrameId(frame.frame), {id, Rigid3d()});
+  const int map_index = static_cast<int>(map->id().value());
+  place_index_.try_emplace(map_index, options_.place_recognition);
+  place_index_.at(map_index).Add(id, f.descriptors);
   return id;
 }
 
@@ -357,11 +360,10 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
                         tracked.camera_from_world * map.keyframe(reference_keyframe_).camera_from_world.Inverse()});
     return;
   }
-  AddKeyFrame(&map, current, tracked, seeded);
+  AddKeyFrame(&map, current, tracked);
 }
 
-void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked,
-                                   bool seeded) {
+void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked) {
   const KeyFrameId keyframe = MakeKeyFrame(map, current, tracked.camera_from_world);
   map->mutable_keyframe(keyframe).markers = current.markers;
   for (const auto& [index, point] : tracked.inlier_matches)
@@ -385,6 +387,7 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
   events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
                      std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points"});
   UpdateMetricState(map, current);
+  TryLoopClosure(map, keyframe, current);
   last_pose_ = map->keyframe(keyframe).camera_from_world;
   reference_keyframe_ = keyframe;
   reference_tracked_ = tracked.inliers;
@@ -435,6 +438,32 @@ bool MonocularTracker::SeedStructure(Map* map, const PendingFrame& current, cons
   reference_tracked_ = created;
   frames_since_keyframe_ = 0;
   return true;
+}
+
+void MonocularTracker::TryLoopClosure(Map* map, KeyFrameId keyframe, const PendingFrame& current) {
+  if (!options_.loop.enabled) return;
+  const int map_index = static_cast<int>(map->id().value());
+  const LoopResult loop = DetectLoop(camera_, *map, keyframe, place_index_.at(map_index), options_.loop);
+  const std::string evidence = "keyframe " + std::to_string(keyframe.value()) + " with " +
+                               std::to_string(loop.loop_keyframe.value()) + ": " + std::to_string(loop.votes) +
+                               " score, " + std::to_string(loop.matches) + " matches, " +
+                               std::to_string(loop.inliers) + " inliers, " + std::to_string(loop.projection_matches) +
+                               " projected";
+  // Candidates that reached geometric verification are recorded; empty queries are not.
+  if (loop.reason == "no_candidate") return;
+  events_.push_back({"loop_detected", current.frame, current.timestamp_ns, map_index, evidence});
+  if (!loop.accepted) {
+    events_.push_back({"loop_rejected", current.frame, current.timestamp_ns, map_index, loop.reason});
+    return;
+  }
+  const LoopCorrection correction = CloseLoop(camera_, map, loop, options_.loop);
+  GlobalBundleAdjustment(camera_, map, options_.local_bundle);
+  velocity_.translation /= correction.scale;
+  events_.push_back({"loop_accepted", current.frame, current.timestamp_ns, map_index,
+                     evidence + "; window " + std::to_string(correction.window) + " keyframes, " +
+                         std::to_string(correction.fused) + " points fused, scale " +
+                         std::to_string(correction.scale) + ", moved " + std::to_string(correction.translation_m) +
+                         ", " + std::to_string(correction.edges) + " graph edges"});
 }
 
 void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) {

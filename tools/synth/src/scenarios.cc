@@ -190,6 +190,27 @@ Scene TwoStations(uint32_t seed) {
   return scene;
 }
 
+// A walk around a room, looking outwards at the walls, back to where it started: the end
+// sees the start again only after a full turn, a loop that tracking alone cannot close.
+Scene RoomLoop(uint32_t seed) {
+  Scene scene = EmptyScene("room_loop", seed);
+  AddRoom(&scene, -2.5, 2.5, -2.5, 2.5, 2.7, "blocks");
+  const Eigen::Vector3d desk(0.0, 1.9, 0.75);
+  AddDesk(&scene, "desk", desk, 0.0, 41, "blocks");
+  AddDeskMarker(&scene, 0, desk + Eigen::Vector3d(-0.14, -0.12, 0.0), 8.0, 0.08);
+  AddDeskMarker(&scene, 1, desk + Eigen::Vector3d(0.16, -0.1, 0.0), -15.0, 0.08);
+  const Eigen::Vector3d centre(0.0, 0.0, 1.45);
+  const double pi = 3.14159265358979323846;
+  for (int k = 0; k <= 12; ++k) {
+    const double heading = 2.0 * pi * k / 12.0;  // from north, turning east
+    const Eigen::Vector3d out(std::sin(heading), std::cos(heading), 0.0);
+    scene.camera_path.push_back(
+        Waypoint(1.0 * k, centre + 0.8 * out, centre + 2.5 * out - Eigen::Vector3d(0, 0, 0.45)));
+  }
+  scene.frames = 360;
+  return scene;
+}
+
 ConstellationSpec MakeConstellation(const std::string& name, int first_id) {
   ConstellationSpec c;
   c.name = name;
@@ -277,7 +298,7 @@ const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
       {"desk_loop", DeskLoop},         {"two_stations", TwoStations},
       {"wrist_static", WristStatic},   {"wrist_dynamic", WristDynamic},
       {"low_texture", LowTexture},     {"no_markers", NoMarkers},
-      {"marker_sizes", MarkerSizes},
+      {"marker_sizes", MarkerSizes},   {"room_loop", RoomLoop},
   };
   return registry;
 }

@@ -93,6 +93,9 @@ class Map {
   void AddObservation(KeyFrameId keyframe, int index, MapPointId point);
   void RemoveObservation(KeyFrameId keyframe, MapPointId point);
   void EraseMapPoint(MapPointId point);
+  // Fuses `from` into `to` (a loop's duplicate): every keyframe observing `from` observes
+  // `to` instead, unless it already does; `from` is erased.
+  void ReplaceMapPoint(MapPointId from, MapPointId to);
   // Erases a keyframe: its observations go, its children are re-parented to their most
   // covisible remaining keyframe (or its parent). The root cannot be erased.
   void EraseKeyFrame(KeyFrameId keyframe);
@@ -112,6 +115,10 @@ class Map {
   // Moves the whole map (keyframes, points, markers, frame anchors) by new_from_old, with
   // its scale: how an arbitrary-scale map becomes metric in one step.
   void ApplySimilarity(const Sim3d& new_from_old);
+
+  // Frames anchored on `reference` after its camera units changed by `factor` (a Sim(3)
+  // correction): their relative translations scale with it.
+  void ScaleFrameAnchors(KeyFrameId reference, double factor);
 
   void SetFrameAnchor(FrameId frame, const FrameAnchor& anchor) { frame_anchors_[frame] = anchor; }
   std::optional<Rigid3d> FrameCameraFromWorld(FrameId frame) const;

@@ -7,6 +7,7 @@
 // against recent keyframes or registered anchors after a loss, and a new map when that keeps
 // failing. Loop closure is not part of it yet. The tracker is the only writer of the Atlas.
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/tracker/frame_tracker.h"
 #include "monotag/tracker/local_mapping.h"
+#include "monotag/tracker/loop_closing.h"
 #include "monotag/tracker/marker_tracking.h"
 #include "monotag/tracker/two_view_initializer.h"
 
@@ -37,6 +39,8 @@ struct MonocularTrackerOptions {
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
   int min_relocalization_inliers = 30;
   int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
+  PlaceRecognitionOptions place_recognition;
+  LoopOptions loop;
   MetricOptions metric;
 };
 
@@ -49,7 +53,7 @@ struct FrameMarkerInput {
 
 struct TrackerEvent {
   std::string type;  // initialization, new_map, keyframe, lost, relocalization, metricisation,
-                     // metricisation_rejected, anchor_registration
+                     // metricisation_rejected, anchor_registration, loop_rejected, loop_accepted
   int64_t frame = -1;
   TimestampNs timestamp_ns = 0;
   int map = -1;
@@ -97,7 +101,7 @@ class MonocularTracker {
   bool TryMarkerStart(const PendingFrame& current, TrackedFrame* record);
   void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
   void Track(const PendingFrame& current, TrackedFrame* record);
-  void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked, bool seeded);
+  void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked);
   // A marker-seeded map gets its first ORB structure from a two-view reconstruction between
   // its last keyframe and this frame (relative rotation and points from the images, which
   // marker poses alone give far less precisely), at the scale of the marker-measured
@@ -105,6 +109,9 @@ class MonocularTracker {
   bool SeedStructure(Map* map, const PendingFrame& current, const Rigid3d& camera_from_world);
   // Metricisation attempts (arbitrary maps) and anchor registration (metric maps) after a keyframe.
   void UpdateMetricState(Map* map, const PendingFrame& current);
+  // Place recognition and loop closure after a new keyframe (events loop_rejected,
+  // loop_accepted); a closed loop is followed by a global bundle adjustment.
+  void TryLoopClosure(Map* map, KeyFrameId keyframe, const PendingFrame& current);
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
   std::vector<MapPointId> LocalPoints(const Map& map) const;
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
@@ -116,6 +123,7 @@ class MonocularTracker {
   MonocularTrackerOptions options_;
   OrbExtractor extractor_;
   Atlas atlas_;
+  std::map<int, KeyFrameIndex> place_index_;  // per map
   std::vector<TrackedFrame> frames_;
   std::vector<TrackerEvent> events_;
 

@@ -1,0 +1,67 @@
+#include "monotag/backend/pose_graph.h"
+
+#include <ceres/ceres.h>
+
+#include "monotag/backend/sim3_edge_error.h"
+
+namespace monotag {
+
+PoseGraphSummary SolvePoseGraph(std::vector<Sim3d>* camera_from_world, const std::vector<bool>& fixed,
+                                const std::vector<PoseGraphEdge>& edges, const PoseGraphOptions& options) {
+  struct Block {
+    double q[4], t[3], s[1];
+  };
+  std::vector<Block> blocks(camera_from_world->size());
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const Sim3d& node = (*camera_from_world)[k];
+    const Eigen::Quaterniond q = node.rotation.normalized();
+    blocks[k] = {{q.x(), q.y(), q.z(), q.w()}, {node.translation.x(), node.translation.y(), node.translation.z()},
+                 {node.log_scale}};
+  }
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::EigenQuaternionManifold quaternion_manifold;
+  std::vector<bool> used(blocks.size(), false);
+  for (const PoseGraphEdge& e : edges) {
+    ceres::LossFunction* loss = e.weight == 1.0 ? nullptr : new ceres::ScaledLoss(nullptr, e.weight, ceres::TAKE_OWNERSHIP);
+    problem.AddResidualBlock(Sim3EdgeError::Create(e.i_from_j, options.sigma_rotation, options.sigma_translation,
+                                                   options.sigma_log_scale),
+                             loss, blocks[e.i].q, blocks[e.i].t, blocks[e.i].s, blocks[e.j].q, blocks[e.j].t,
+                             blocks[e.j].s);
+    used[e.i] = used[e.j] = true;
+  }
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    if (!used[k]) continue;
+    problem.SetManifold(blocks[k].q, &quaternion_manifold);
+    if (options.fix_scale || fixed[k]) problem.SetParameterBlockConstant(blocks[k].s);
+    if (fixed[k]) {
+      problem.SetParameterBlockConstant(blocks[k].q);
+      problem.SetParameterBlockConstant(blocks[k].t);
+    }
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(solver_options, &problem, &ceres_summary);
+  PoseGraphSummary summary;
+  summary.usable = ceres_summary.IsSolutionUsable();
+  summary.iterations = static_cast<int>(ceres_summary.iterations.size());
+  summary.initial_cost = ceres_summary.initial_cost;
+  summary.final_cost = ceres_summary.final_cost;
+  summary.brief = ceres_summary.BriefReport();
+  if (!summary.usable) return summary;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const Block& b = blocks[k];
+    Sim3d& node = (*camera_from_world)[k];
+    node.rotation = Eigen::Quaterniond(b.q[3], b.q[0], b.q[1], b.q[2]).normalized();
+    node.translation = Eigen::Vector3d(b.t[0], b.t[1], b.t[2]);
+    node.log_scale = b.s[0];
+  }
+  return summary;
+}
+
+}  // namespace monotag

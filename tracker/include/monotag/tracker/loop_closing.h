@@ -1,0 +1,56 @@
+#pragma once
+// Loop closure (run by the tracker after a keyframe, in frame order): place-recognition
+// candidates that are neither recent nor covisible, geometric verification by a seeded
+// Sim(3) RANSAC over 3-D/3-D matches of the two keyframes' map points (SE(3) once the map is
+// metric: only markers and validated re-anchoring may change a metric scale), a guided
+// projection check of the loop's neighbourhood, then the correction: the current window is
+// moved onto the loop, duplicates are fused, and the essential graph (spanning tree, strong
+// covisibility, loop edges) distributes the rest. The caller follows with a global BA.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "monotag/core/camera.h"
+#include "monotag/core/map.h"
+#include "monotag/tracker/place_recognition.h"
+
+namespace monotag {
+
+struct LoopOptions {
+  bool enabled = true;
+  int min_keyframe_gap = 15;      // candidates are at least this many keyframes older
+  // Candidates score at least this fraction of the least similar covisible keyframe.
+  double place_score_ratio = 1.0;
+  int place_reference_weight = 30;  // covisible keyframes sharing this many points set the bar
+  int max_candidates = 3;
+  int min_matches = 50;           // descriptor matches between the two keyframes' points
+  int min_inliers = 40;           // RANSAC inliers (both reprojections within chi2 9.21)
+  int ransac_iterations = 300;
+  int min_projection_matches = 80;  // the loop neighbourhood seen from the corrected pose
+  int covisibility_edge_weight = 100;
+};
+
+struct LoopResult {
+  bool accepted = false;
+  std::string reason;  // "ok" or why the best candidate was rejected ("no_candidate" ...)
+  KeyFrameId keyframe, loop_keyframe;
+  int votes = 0;  // place-recognition score of the loop keyframe
+  int matches = 0, inliers = 0, projection_matches = 0;
+  Sim3d current_from_loop;  // camera frames of the two keyframes
+  std::vector<std::pair<MapPointId, MapPointId>> fused;  // current's point -> loop's point
+  std::vector<std::pair<int, MapPointId>> projected;     // current keypoint -> loop-side point
+};
+
+LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe, const KeyFrameIndex& index,
+                      const LoopOptions& options);
+
+struct LoopCorrection {
+  double scale = 1.0;           // applied to the current window
+  double translation_m = 0.0;   // how far the current keyframe moved
+  int window = 0, fused = 0, edges = 0;
+};
+
+LoopCorrection CloseLoop(const Camera& camera, Map* map, const LoopResult& loop, const LoopOptions& options);
+
+}  // namespace monotag
