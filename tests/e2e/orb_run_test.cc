@@ -89,5 +89,27 @@ TEST(OrbRun, StationaryEurocStartPublishesNoPose) {
   EXPECT_NE(summary["no_pose_because"].get<std::string>().find("parallax"), std::string::npos);
 }
 
+// A walk around a room back to its start: the loop is found by place recognition, verified
+// and closed (events), and the closed trajectory is more accurate than the open one.
+TEST(OrbRun, RoomLoopIsClosedAndImprovesTheTrajectory) {
+  const fs::path rec = Temp("room_rec"), closed = Temp("room_closed"), open = Temp("room_open");
+  ASSERT_EQ(Monotag("synth --scenario room_loop --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + closed.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + open.string() +
+                    " --force --set tracker.loop_closure=false"),
+            0);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  const eval::EvalReport with_loop = eval::Evaluate(eval::ReadEstimate(closed.string()), truth, {});
+  const eval::EvalReport without = eval::Evaluate(eval::ReadEstimate(open.string()), truth, {});
+  ASSERT_EQ(with_loop.maps.size(), 1u);
+  ASSERT_EQ(without.maps.size(), 1u);
+  std::printf("room_loop orb: Sim(3) ATE %.2f mm with loop closure, %.2f mm without\n",
+              with_loop.maps[0].ate_rmse_m * 1000, without.maps[0].ate_rmse_m * 1000);
+  EXPECT_LT(with_loop.maps[0].ate_rmse_m, without.maps[0].ate_rmse_m);
+  const std::string events = ReadTextFile((closed / "events.jsonl").string());
+  EXPECT_NE(events.find("\"loop_accepted\""), std::string::npos);
+  EXPECT_EQ(ReadTextFile((open / "events.jsonl").string()).find("loop_"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace monotag

@@ -1,6 +1,8 @@
 #include "monotag/tracker/monocular_tracker.h"
 
 #include <opencv2/calib3d.hpp>
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <set>
 
@@ -408,6 +410,21 @@ bool MonocularTracker::SeedStructure(Map* map, const PendingFrame& current, cons
   }
   const TwoViewResult two_view = InitializeTwoView(camera_, first, second, options_.initialization);
   if (!two_view.success) return false;
+  // The images and the markers must tell the same relative motion: a planar scene can give a
+  // wrong homography decomposition that no later optimisation undoes.
+  const Rigid3d marker_motion = camera_from_world * reference_from_world.Inverse();
+  const double rotation_deg = marker_motion.rotation.angularDistance(two_view.second_from_first.rotation) * 180.0 / M_PI;
+  const double direction_deg =
+      std::acos(std::clamp(marker_motion.translation.normalized().dot(two_view.second_from_first.translation.normalized()),
+                           -1.0, 1.0)) *
+      180.0 / M_PI;
+  if (rotation_deg > options_.metric.seed_max_rotation_disagreement_deg ||
+      direction_deg > options_.metric.seed_max_direction_disagreement_deg) {
+    events_.push_back({"structure_rejected", current.frame, current.timestamp_ns, current_map_,
+                       two_view.model + " disagrees with the markers: rotation " + std::to_string(rotation_deg) +
+                           " deg, translation direction " + std::to_string(direction_deg) + " deg"});
+    return false;
+  }
   const double baseline =
       (camera_from_world.Inverse().translation - reference_from_world.Inverse().translation).norm();
   const double scale = baseline / two_view.second_from_first.translation.norm();

@@ -36,6 +36,9 @@ struct MetricOptions {
   // camera moved by this fraction of its distance to the markers (the two-view checks then
   // decide whether the parallax suffices).
   double seeded_keyframe_baseline_ratio = 0.02;
+  // The two-view motion must agree with the marker-measured one (rotation, direction).
+  double seed_max_rotation_disagreement_deg = 2.0;
+  double seed_max_direction_disagreement_deg = 20.0;
   int min_map_points_for_orb = 50;
 };
 
