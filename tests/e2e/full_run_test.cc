@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
 #include "monotag/core/file_io.h"
@@ -152,6 +153,56 @@ TEST(FullRun, NoMarkersPublishesNothingAndSaysWhy) {
   ASSERT_EQ(Monotag("run " + rec.string() + " --out " + published.string() + " --force --set output.arbitrary_scale=true"),
             0);
   EXPECT_GT(ReadJson(published / "summary.json")["valid_frames"].get<int>(), 0);
+}
+
+// Issue 5 on the real aruco_single video: the metric marker map of the full run is coplanar
+// within 2 mm and its mutual marker distances match the marker-only reconstruction's
+// within 1 %.
+TEST(FullRun, RealArucoVideoMarkerMapMatchesTheMarkerOnlyOne) {
+  const std::string dir = std::string(MONOTAG_SHARED_DATA_DIR) + "/aruco_single";
+  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  const std::string common = " --calib " + dir + "/intrinsics.yml --markers " + MONOTAG_SOURCE_DIR +
+                             "/data/aruco_single/markers.json --force";
+  const fs::path full = Temp("aruco_full"), markers = Temp("aruco_markers");
+  ASSERT_EQ(Monotag("run " + dir + "/video.avi --out " + full.string() + common), 0);
+  ASSERT_EQ(Monotag("run " + dir + "/video.avi --mode markers --out " + markers.string() + common), 0);
+  auto registered = [](const fs::path& out) {
+    std::map<int, std::vector<Eigen::Vector3d>> corners;
+    const nlohmann::json map = ReadJson(out / "marker_map.json");  // kept: the loop walks into it
+    for (const auto& m : map["maps"][0]["markers"]) {
+      if (m["state"] != "registered") continue;
+      for (const auto& c : m["corners_world_m"]) corners[m["id"].get<int>()].emplace_back(c[0], c[1], c[2]);
+    }
+    return corners;
+  };
+  const auto in_full = registered(full), in_markers = registered(markers);
+  ASSERT_EQ(in_full.size(), in_markers.size());
+  std::vector<Eigen::Vector3d> all;
+  std::map<int, Eigen::Vector3d> centre_full, centre_markers;
+  for (const auto& [id, corners] : in_full) {
+    ASSERT_TRUE(in_markers.count(id)) << id;
+    all.insert(all.end(), corners.begin(), corners.end());
+    centre_full[id] = Eigen::Vector3d::Zero();  // Eigen leaves a default vector uninitialised
+    for (const auto& c : corners) centre_full[id] += c / 4.0;
+    centre_markers[id] = Eigen::Vector3d::Zero();
+    for (const auto& c : in_markers.at(id)) centre_markers[id] += c / 4.0;
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& c : all) mean += c / static_cast<double>(all.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& c : all) scatter += (c - mean) * (c - mean).transpose();
+  const double plane_rms = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvalues()(0) / all.size());
+  double worst = 0.0;
+  for (const auto& [a, ca] : centre_full)
+    for (const auto& [b, cb] : centre_full) {
+      if (a >= b) continue;
+      const double reference = (centre_markers[a] - centre_markers[b]).norm();
+      worst = std::max(worst, std::abs((ca - cb).norm() - reference) / reference);
+    }
+  std::printf("aruco_single full: %zu anchors, plane RMS %.2f mm, worst distance difference %.2f %%\n", in_full.size(),
+              plane_rms * 1000, worst * 100);
+  EXPECT_LE(plane_rms, 0.002);
+  EXPECT_LE(worst, 0.01);
 }
 
 }  // namespace

@@ -114,6 +114,7 @@ nlohmann::json MetricJson(const MetricOptions& m) {
           {"registration_max_disagreement_m", m.registration_max_disagreement_m},
           {"registration_max_disagreement_deg", m.registration_max_disagreement_deg},
           {"seeded_keyframe_baseline_ratio", m.seeded_keyframe_baseline_ratio},
+          {"marker_keyframe_baseline_ratio", m.marker_keyframe_baseline_ratio},
           {"seed_max_rotation_disagreement_deg", m.seed_max_rotation_disagreement_deg},
           {"seed_max_direction_disagreement_deg", m.seed_max_direction_disagreement_deg},
           {"min_map_points_for_orb", m.min_map_points_for_orb}};
@@ -137,6 +138,7 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   f.Get("registration_max_disagreement_m", &m->registration_max_disagreement_m);
   f.Get("registration_max_disagreement_deg", &m->registration_max_disagreement_deg);
   f.Get("seeded_keyframe_baseline_ratio", &m->seeded_keyframe_baseline_ratio);
+  f.Get("marker_keyframe_baseline_ratio", &m->marker_keyframe_baseline_ratio);
   f.Get("seed_max_rotation_disagreement_deg", &m->seed_max_rotation_disagreement_deg);
   f.Get("seed_max_direction_disagreement_deg", &m->seed_max_direction_disagreement_deg);
   f.Get("min_map_points_for_orb", &m->min_map_points_for_orb);

@@ -99,9 +99,18 @@ nlohmann::json MarkerMapJson(const Atlas& atlas) {
       int observations = 0;
       for (const auto& [k, kf] : map.keyframes())
         for (const KeyFrameMarker& o : kf.markers) observations += o.id == id;
+      nlohmann::json corners;  // null for a candidate: its pose is not known yet
+      if (marker.registered) {
+        const double h = marker.side_m / 2;
+        for (const Eigen::Vector3d& c : {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0),
+                                         Eigen::Vector3d(-h, -h, 0)}) {
+          const Eigen::Vector3d w = marker.world_from_marker * c;
+          corners.push_back({w.x(), w.y(), w.z()});
+        }
+      }
       markers.push_back({{"id", id}, {"side_m", marker.side_m}, {"state", marker.registered ? "registered" : "candidate"},
                          {"world_from_marker", marker.registered ? PoseToJson(marker.world_from_marker) : nlohmann::json()},
-                         {"keyframe_observations", observations}});
+                         {"corners_world_m", corners}, {"keyframe_observations", observations}});
     }
     json["maps"].push_back({{"map_id", MapName(static_cast<int>(m))}, {"metric", map.metric()}, {"markers", markers}});
   }

@@ -352,9 +352,17 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
     need_keyframe = frames_since_keyframe_ >= options_.keyframe_interval ||
                     tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_;
   }
+  bool triangulate = true;
   if (need_keyframe && seeded && static_cast<int>(map.map_points().size()) < options_.metric.min_map_points_for_orb) {
     if (SeedStructure(&map, current, tracked.camera_from_world)) return;
-    need_keyframe = false;  // no parallax for structure yet: the marker pose stands alone
+    // No structure yet: after a longer baseline a marker-only keyframe still carries the
+    // marker observations (anchor registration, marker BA), and later structure starts there.
+    const double distance = MedianMarkerDistance(current.markers);
+    const double baseline = (tracked.camera_from_world.Inverse().translation -
+                             map.keyframe(reference_keyframe_).camera_from_world.Inverse().translation)
+                                .norm();
+    need_keyframe = baseline >= options_.metric.marker_keyframe_baseline_ratio * distance;
+    triangulate = false;
   }
   if (!need_keyframe) {
     map.SetFrameAnchor(FrameId(current.frame),
@@ -362,10 +370,11 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
                         tracked.camera_from_world * map.keyframe(reference_keyframe_).camera_from_world.Inverse()});
     return;
   }
-  AddKeyFrame(&map, current, tracked);
+  AddKeyFrame(&map, current, tracked, triangulate);
 }
 
-void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked) {
+void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked,
+                                   bool triangulate) {
   const KeyFrameId keyframe = MakeKeyFrame(map, current, tracked.camera_from_world);
   map->mutable_keyframe(keyframe).markers = current.markers;
   for (const auto& [index, point] : tracked.inlier_matches)
@@ -384,7 +393,7 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
       if (std::find(neighbours.begin(), neighbours.end(), it->first) == neighbours.end()) neighbours.push_back(it->first);
     }
   }
-  const int created = TriangulateNewPoints(camera_, map, keyframe, neighbours, options_.triangulation);
+  const int created = triangulate ? TriangulateNewPoints(camera_, map, keyframe, neighbours, options_.triangulation) : 0;
   LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
   events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
                      std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points"});

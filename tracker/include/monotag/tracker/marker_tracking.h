@@ -36,6 +36,8 @@ struct MetricOptions {
   // camera moved by this fraction of its distance to the markers (the two-view checks then
   // decide whether the parallax suffices).
   double seeded_keyframe_baseline_ratio = 0.02;
+  // While two-view structure keeps failing: a marker-only keyframe after this fraction.
+  double marker_keyframe_baseline_ratio = 0.1;
   // The two-view motion must agree with the marker-measured one (rotation, direction).
   double seed_max_rotation_disagreement_deg = 2.0;
   double seed_max_direction_disagreement_deg = 20.0;

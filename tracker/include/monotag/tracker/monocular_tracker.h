@@ -101,7 +101,7 @@ class MonocularTracker {
   bool TryMarkerStart(const PendingFrame& current, TrackedFrame* record);
   void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
   void Track(const PendingFrame& current, TrackedFrame* record);
-  void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked);
+  void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked, bool triangulate);
   // A marker-seeded map gets its first ORB structure from a two-view reconstruction between
   // its last keyframe and this frame (relative rotation and points from the images, which
   // marker poses alone give far less precisely), at the scale of the marker-measured
