@@ -16,3 +16,6 @@ target_link_libraries(detector_benchmark PRIVATE
 
 add_executable(orb_benchmark orb_benchmark.cc)
 target_link_libraries(orb_benchmark PRIVATE monotag::frontend monotag::synth opencv_core opencv_features2d monotag_warnings)
+
+add_executable(place_recognition_benchmark place_recognition_benchmark.cc)
+target_link_libraries(place_recognition_benchmark PRIVATE monotag::tracker monotag::synth monotag::frontend monotag_warnings)
