@@ -253,6 +253,51 @@ FrameTrackingResult MonocularTracker::Relocalize(const Map& map, const PendingFr
   return failed;
 }
 
+void MonocularTracker::TrackWithMarkers(const Map& map, const PendingFrame& current,
+                                        const std::vector<MapPointId>& local_points, bool seeded,
+                                        const Rigid3d& predicted, FrameTrackingResult* tracked, std::string* source,
+                                        TrackedFrame* record) {
+  const int map_index = current_map_;
+  if (!tracked->ok) {
+    const MarkerPose pose = PoseFromMarkers(camera_, map, current.markers,
+                                            lost_frames_ == 0 ? std::optional<Rigid3d>(predicted) : std::nullopt,
+                                            options_.metric);
+    if (pose.ok) {
+      if (lost_frames_ > 0)
+        events_.push_back({"relocalization", current.frame, current.timestamp_ns, map_index,
+                           "markers " + std::to_string(pose.marker_ids.size()) + " registered anchor(s)"});
+      // The ORB structure may still match from the marker pose.
+      FrameTrackingResult from_markers;
+      if (!seeded)
+        from_markers = TrackFrame(camera_, map, local_points, current.features, pose.camera_from_world, options_.tracking);
+      if (from_markers.ok) {
+        *tracked = from_markers;
+      } else {
+        *tracked = FrameTrackingResult();
+        tracked->ok = true;
+        tracked->reason = "ok";
+        tracked->camera_from_world = pose.camera_from_world;
+        tracked->inliers = 4 * static_cast<int>(pose.marker_ids.size());
+        *source = "marker";
+        record->marker_ids = pose.marker_ids;
+        record->marker_rms_px = pose.rms_px;
+      }
+    } else if (tracked->reason.empty()) {
+      tracked->reason = "markers_" + pose.reason;
+    }
+  }
+  if (tracked->ok && *source == "orb") {
+    const JointPoseResult joint = RefinePoseWithMarkers(camera_, map, current.features, tracked->inlier_matches,
+                                                        current.markers, tracked->camera_from_world, options_.metric);
+    if (!joint.marker_ids.empty()) {
+      tracked->camera_from_world = joint.camera_from_world;
+      *source = "marker+orb";
+      record->marker_ids = joint.marker_ids;
+      record->marker_rms_px = joint.marker_rms_px;
+    }
+  }
+}
+
 void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) {
   Map& map = *atlas_.maps()[current_map_];
   const int map_index = current_map_;
@@ -265,46 +310,8 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
   if (lost_frames_ == 0 && !seeded)
     tracked = TrackFrame(camera_, map, local_points, current.features, predicted, options_.tracking);
   std::string source = "orb";
-  if (map.metric() && !current.markers.empty()) {
-    if (!tracked.ok) {
-      const MarkerPose pose = PoseFromMarkers(camera_, map, current.markers,
-                                              lost_frames_ == 0 ? std::optional<Rigid3d>(predicted) : std::nullopt,
-                                              options_.metric);
-      if (pose.ok) {
-        if (lost_frames_ > 0)
-          events_.push_back({"relocalization", current.frame, current.timestamp_ns, map_index,
-                             "markers " + std::to_string(pose.marker_ids.size()) + " registered anchor(s)"});
-        // The ORB structure may still match from the marker pose.
-        FrameTrackingResult from_markers;
-        if (!seeded)
-          from_markers = TrackFrame(camera_, map, local_points, current.features, pose.camera_from_world, options_.tracking);
-        if (from_markers.ok) {
-          tracked = from_markers;
-        } else {
-          tracked = FrameTrackingResult();
-          tracked.ok = true;
-          tracked.reason = "ok";
-          tracked.camera_from_world = pose.camera_from_world;
-          tracked.inliers = 4 * static_cast<int>(pose.marker_ids.size());
-          source = "marker";
-          record->marker_ids = pose.marker_ids;
-          record->marker_rms_px = pose.rms_px;
-        }
-      } else if (tracked.reason.empty()) {
-        tracked.reason = "markers_" + pose.reason;
-      }
-    }
-    if (tracked.ok && source == "orb") {
-      const JointPoseResult joint = RefinePoseWithMarkers(camera_, map, current.features, tracked.inlier_matches,
-                                                          current.markers, tracked.camera_from_world, options_.metric);
-      if (!joint.marker_ids.empty()) {
-        tracked.camera_from_world = joint.camera_from_world;
-        source = "marker+orb";
-        record->marker_ids = joint.marker_ids;
-        record->marker_rms_px = joint.marker_rms_px;
-      }
-    }
-  }
+  if (map.metric() && !current.markers.empty())
+    TrackWithMarkers(map, current, local_points, seeded, predicted, &tracked, &source, record);
   if (!tracked.ok && !seeded) {
     KeyFrameId keyframe;
     FrameTrackingResult relocalized = Relocalize(map, current, &keyframe);

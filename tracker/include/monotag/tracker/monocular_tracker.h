@@ -101,6 +101,11 @@ class MonocularTracker {
   bool TryMarkerStart(const PendingFrame& current, TrackedFrame* record);
   void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
   void Track(const PendingFrame& current, TrackedFrame* record);
+  // In a metric map: the registered anchors give the pose where ORB tracking failed (and
+  // may bring the ORB structure back), and refine it jointly where ORB tracking worked.
+  void TrackWithMarkers(const Map& map, const PendingFrame& current, const std::vector<MapPointId>& local_points,
+                        bool seeded, const Rigid3d& predicted, FrameTrackingResult* tracked, std::string* source,
+                        TrackedFrame* record);
   void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked, bool triangulate);
   // A marker-seeded map gets its first ORB structure from a two-view reconstruction between
   // its last keyframe and this frame (relative rotation and points from the images, which
