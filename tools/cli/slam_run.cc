@@ -214,8 +214,17 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
     summary["valid_fraction_after_first_marker"] = after > 0 ? static_cast<double>(valid_after_first_marker) / after : 0.0;
     summary["observation_cache"] = {{"key", setup->cache_key}, {"reused_frames", run.cache_hits}};
   }
+  const StageTimings& stages = tracker.timings();
   summary["timings_s"] = {{"markers_and_reading", total_start_s - run.tracking_s - run.final_optimization_s},
-                          {"tracking", run.tracking_s},
+                          {"tracker", run.tracking_s},
+                          {"tracker_stages",
+                           {{"orb_extraction", stages.extraction_s},
+                            {"tracking", stages.tracking_s},
+                            {"initialization", stages.initialization_s},
+                            {"triangulation", stages.triangulation_s},
+                            {"local_bundle", stages.local_bundle_s},
+                            {"metric", stages.metric_s},
+                            {"loop_closure", stages.loop_closure_s}}},
                           {"final_optimization", run.final_optimization_s},
                           {"export", Seconds(export_start)},
                           {"total", Seconds(start)}};

@@ -198,7 +198,10 @@ LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vec
 LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
                                         const LocalBundleOptions& options) {
   std::vector<KeyFrameId> local = {keyframe};
-  for (const KeyFrameId k : map->CovisibleKeyFrames(keyframe)) local.push_back(k);
+  for (const KeyFrameId k : map->CovisibleKeyFrames(keyframe)) {
+    if (static_cast<int>(local.size()) >= options.max_local_keyframes) break;
+    local.push_back(k);
+  }
   std::set<KeyFrameId> fixed;
   if (map->metric()) {
     // Markers link keyframes that share no points (a marker-seeded map before ORB points):

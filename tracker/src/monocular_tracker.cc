@@ -50,9 +50,13 @@ std::vector<MapPointId> MonocularTracker::LocalPointsAround(const Map& map, KeyF
 void MonocularTracker::ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray,
                                     const FrameMarkerInput* markers) {
   std::optional<Image> mask;
-  if (markers && !markers->mask_regions.empty())
-    mask = MakeExclusionMask(gray.width, gray.height, markers->mask_regions);
-  PendingFrame current{frame, timestamp_ns, extractor_.Extract(gray, mask ? &*mask : nullptr, &camera_), {}};
+  PendingFrame current{frame, timestamp_ns, {}, {}};
+  {
+    StageTimer timer(&timings_.extraction_s);
+    if (markers && !markers->mask_regions.empty())
+      mask = MakeExclusionMask(gray.width, gray.height, markers->mask_regions);
+    current.features = extractor_.Extract(gray, mask ? &*mask : nullptr, &camera_);
+  }
   if (markers && options_.metric.enabled) current.markers = markers->anchors;
   TrackedFrame record;
   record.frame = frame;
@@ -60,6 +64,7 @@ void MonocularTracker::ProcessFrame(int64_t frame, TimestampNs timestamp_ns, con
   if (tracking_) {
     Track(current, &record);
   } else {
+    StageTimer timer(&timings_.initialization_s);
     TryInitialize(current, &record);
   }
   record.metric_at_capture = record.map >= 0 && atlas_.maps()[record.map]->metric();
@@ -307,11 +312,14 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
   const Rigid3d predicted = velocity_ * last_pose_;
   // After lost frames the motion model predicts nothing: only relocalisation may resume.
   FrameTrackingResult tracked;
-  if (lost_frames_ == 0 && !seeded)
-    tracked = TrackFrame(camera_, map, local_points, current.features, predicted, options_.tracking);
   std::string source = "orb";
-  if (map.metric() && !current.markers.empty())
-    TrackWithMarkers(map, current, local_points, seeded, predicted, &tracked, &source, record);
+  {
+    StageTimer timer(&timings_.tracking_s);
+    if (lost_frames_ == 0 && !seeded)
+      tracked = TrackFrame(camera_, map, local_points, current.features, predicted, options_.tracking);
+    if (map.metric() && !current.markers.empty())
+      TrackWithMarkers(map, current, local_points, seeded, predicted, &tracked, &source, record);
+  }
   if (!tracked.ok && !seeded) {
     KeyFrameId keyframe;
     FrameTrackingResult relocalized = Relocalize(map, current, &keyframe);
@@ -400,12 +408,25 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
       if (std::find(neighbours.begin(), neighbours.end(), it->first) == neighbours.end()) neighbours.push_back(it->first);
     }
   }
-  const int created = triangulate ? TriangulateNewPoints(camera_, map, keyframe, neighbours, options_.triangulation) : 0;
-  LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
+  int created = 0;
+  if (triangulate) {
+    StageTimer timer(&timings_.triangulation_s);
+    created = TriangulateNewPoints(camera_, map, keyframe, neighbours, options_.triangulation);
+  }
+  {
+    StageTimer timer(&timings_.local_bundle_s);
+    LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
+  }
   events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
                      std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points"});
-  UpdateMetricState(map, current);
-  TryLoopClosure(map, keyframe, current);
+  {
+    StageTimer timer(&timings_.metric_s);
+    UpdateMetricState(map, current);
+  }
+  {
+    StageTimer timer(&timings_.loop_closure_s);
+    TryLoopClosure(map, keyframe, current);
+  }
   last_pose_ = map->keyframe(keyframe).camera_from_world;
   reference_keyframe_ = keyframe;
   reference_tracked_ = tracked.inliers;
@@ -525,6 +546,7 @@ void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) 
 
 void MonocularTracker::Finish() {
   if (options_.final_bundle_iterations <= 0) return;
+  StageTimer timer(&timings_.final_bundle_s);
   LocalBundleOptions options = options_.local_bundle;
   options.bundle.max_iterations = options_.final_bundle_iterations;
   for (const auto& map : atlas_.maps()) {

@@ -29,6 +29,7 @@ struct LocalBundleOptions {
   double chi2_threshold = 5.991;  // observations above it are removed afterwards
   double max_marker_rms_px = 7.5; // marker observations above it leave their keyframe
   int temporal_neighbours = 4;    // metric maps: previous keyframes joining the window
+  int max_local_keyframes = 10;   // the new keyframe and its most covisible ones are free
 };
 
 struct LocalBundleResult {

@@ -20,6 +20,7 @@
 #include "monotag/tracker/local_mapping.h"
 #include "monotag/tracker/loop_closing.h"
 #include "monotag/tracker/marker_tracking.h"
+#include "monotag/tracker/stage_timings.h"
 #include "monotag/tracker/two_view_initializer.h"
 
 namespace monotag {
@@ -85,6 +86,7 @@ class MonocularTracker {
   const Atlas& atlas() const { return atlas_; }
   const std::vector<TrackedFrame>& frames() const { return frames_; }
   const std::vector<TrackerEvent>& events() const { return events_; }
+  const StageTimings& timings() const { return timings_; }
   // The frame's final camera_from_world through its reference keyframe, if tracked.
   std::optional<Rigid3d> CameraFromWorld(const TrackedFrame& frame) const;
 
@@ -131,6 +133,7 @@ class MonocularTracker {
   std::map<int, KeyFrameIndex> place_index_;  // per map
   std::vector<TrackedFrame> frames_;
   std::vector<TrackerEvent> events_;
+  StageTimings timings_;
 
   bool tracking_ = false;
   int current_map_ = -1;
