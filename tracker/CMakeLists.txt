@@ -6,6 +6,7 @@ add_library(monotag_tracker
   src/frame_tracker.cc
   src/local_mapping.cc
   src/loop_closing.cc
+  src/map_correction.cc
   src/monocular_tracker.cc
   src/place_recognition.cc
   src/rigid_group_pose.cc

@@ -8,6 +8,7 @@
 #include "monotag/backend/pose_graph.h"
 #include "monotag/core/alignment.h"
 #include "monotag/frontend/orb_matcher.h"
+#include "monotag/tracker/map_correction.h"
 
 namespace monotag {
 namespace {
@@ -253,70 +254,42 @@ LoopCorrection CloseLoop(const Camera& camera, Map* map, const LoopResult& loop,
   map->UpdateConnections(loop.loop_keyframe);
 
   // Essential graph: loop connections (new covisibility across the loop, measured with the
-  // corrected window), then spanning tree, loop edges and strong covisibility (measured before).
-  std::map<KeyFrameId, int> node;
-  std::vector<Sim3d> nodes;
-  for (const auto& [id, kf] : map->keyframes()) {
-    node[id] = static_cast<int>(nodes.size());
-    nodes.push_back(initial[id]);
-  }
+  // corrected window) first, then spanning tree, loop edges and strong covisibility
+  // (measured before the correction).
+  const std::map<KeyFrameId, int> node = KeyFrameNodes(*map);
   std::vector<PoseGraphEdge> edges;
   std::set<std::pair<KeyFrameId, KeyFrameId>> inserted;
-  auto add = [&](KeyFrameId i, KeyFrameId j, const Sim3d& i_from_j) {
-    const auto key = std::minmax(i, j);
-    if (!inserted.insert({key.first, key.second}).second) return;
-    edges.push_back({node.at(i), node.at(j), i_from_j, 1.0});
-  };
   for (const KeyFrameId k : window)
-    for (const auto& [other, weight] : map->keyframe(k).covisibility)
-      if (!window.count(other) && !covisible_before[k].count(other)) add(k, other, initial[k] * uncorrected[other].Inverse());
-  for (const auto& [id, kf] : map->keyframes()) {
-    if (kf.parent.valid()) add(id, kf.parent, uncorrected[id] * uncorrected[kf.parent].Inverse());
-    for (const KeyFrameId l : kf.loop_edges)
-      if (map->HasKeyFrame(l)) add(id, l, initial[id] * initial[l].Inverse());
-    for (const auto& [other, weight] : kf.covisibility)
-      if (weight >= options.covisibility_edge_weight) add(id, other, uncorrected[id] * uncorrected[other].Inverse());
-  }
+    for (const auto& [other, weight] : map->keyframe(k).covisibility) {
+      if (window.count(other) || covisible_before[k].count(other)) continue;
+      const auto key = std::minmax(k, other);
+      if (inserted.insert({key.first, key.second}).second)
+        edges.push_back({node.at(k), node.at(other), initial[k] * uncorrected[other].Inverse(), 1.0});
+    }
+  // The new loop edge itself, from the corrected window.
+  const auto loop_key = std::minmax(current, loop.loop_keyframe);
+  if (inserted.insert({loop_key.first, loop_key.second}).second)
+    edges.push_back({node.at(current), node.at(loop.loop_keyframe),
+                     initial[current] * uncorrected[loop.loop_keyframe].Inverse(), 1.0});
+  AddEssentialEdges(*map, node, uncorrected, options.covisibility_edge_weight, &inserted, &edges);
+  std::vector<Sim3d> nodes;
+  for (const auto& [id, index] : node) nodes.push_back(initial[id]);
   std::vector<bool> fixed(nodes.size(), false);
   fixed[node.at(loop.loop_keyframe)] = true;
   fixed[0] = true;  // the map's gauge
   PoseGraphOptions graph;
   graph.fix_scale = map->metric();
-  const std::vector<Sim3d> before_graph = nodes;
-  if (!SolvePoseGraph(&nodes, fixed, edges, graph).usable) nodes = before_graph;
+  if (!SolvePoseGraph(&nodes, fixed, edges, graph).usable) {
+    for (const auto& [id, index] : node) nodes[index] = initial[id];
+  }
   correction.edges = static_cast<int>(edges.size());
-
-  // Points and markers follow their reference keyframe; keyframes become rigid again.
-  for (const auto& [id, point] : map->map_points()) {
-    KeyFrameId reference = point.reference;
-    if (!map->HasKeyFrame(reference)) {
-      if (point.observations.empty()) continue;
-      reference = point.observations.begin()->first;
-    }
-    const int n = node.at(reference);
-    map->mutable_map_point(id).position_world = nodes[n].Inverse() * (before_graph[n] * point.position_world);
-  }
-  for (const auto& [marker_id, marker] : map->markers()) {
-    for (const auto& [id, kf] : map->keyframes()) {
-      bool seen = false;
-      for (const KeyFrameMarker& m : kf.markers) seen = seen || m.id == marker_id;
-      if (!seen) continue;
-      const int n = node.at(id);
-      map->mutable_marker(marker_id).world_from_marker =
-          (nodes[n].Inverse() * before_graph[n]).TransformPose(marker.world_from_marker);
-      break;
-    }
-  }
-  for (const auto& [id, kf] : map->keyframes()) {
-    const Sim3d& s = nodes[node.at(id)];
-    map->mutable_keyframe(id).camera_from_world = RigidOf(s);
-    map->ScaleFrameAnchors(id, 1.0 / s.scale());
-  }
+  std::map<KeyFrameId, Sim3d> after;
+  for (const auto& [id, index] : node) after[id] = nodes[index];
+  ApplyKeyFrameSimilarities(map, initial, after);
   correction.window = static_cast<int>(window.size());
   correction.scale = current_corrected.scale();
   correction.translation_m =
       (map->keyframe(current).camera_from_world.Inverse().translation - current_before.Inverse().translation).norm();
-  map->BumpRevision();
   return correction;
 }
 
