@@ -7,7 +7,8 @@
 namespace monotag {
 
 PoseGraphSummary SolvePoseGraph(std::vector<Sim3d>* camera_from_world, const std::vector<bool>& fixed,
-                                const std::vector<PoseGraphEdge>& edges, const PoseGraphOptions& options) {
+                                const std::vector<PoseGraphEdge>& edges, const PoseGraphOptions& options,
+                                const std::vector<bool>* scale_held) {
   struct Block {
     double q[4], t[3], s[1];
   };
@@ -34,7 +35,7 @@ PoseGraphSummary SolvePoseGraph(std::vector<Sim3d>* camera_from_world, const std
   for (size_t k = 0; k < blocks.size(); ++k) {
     if (!used[k]) continue;
     problem.SetManifold(blocks[k].q, &quaternion_manifold);
-    if (options.fix_scale || fixed[k]) problem.SetParameterBlockConstant(blocks[k].s);
+    if (options.fix_scale || fixed[k] || (scale_held && (*scale_held)[k])) problem.SetParameterBlockConstant(blocks[k].s);
     if (fixed[k]) {
       problem.SetParameterBlockConstant(blocks[k].q);
       problem.SetParameterBlockConstant(blocks[k].t);

@@ -4,6 +4,7 @@
 
 namespace monotag {
 
-void QuietSolverLogging() { FLAGS_minloglevel = google::GLOG_ERROR; }
+// Errors too: every solve reports whether its result is usable, and the caller acts on that.
+void QuietSolverLogging() { FLAGS_minloglevel = google::GLOG_FATAL; }
 
 }  // namespace monotag

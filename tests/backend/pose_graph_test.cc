@@ -58,5 +58,27 @@ TEST(PoseGraph, RemovesDriftAroundALoop) {
   EXPECT_LT((metric[3].translation - truth[3].translation).norm(), 1e-6);
 }
 
+// Re-anchoring: a chain whose last nodes (region B) are held at a measured scale while the
+// first (region A) stay fixed; the nodes between take up the change and B keeps its scale.
+TEST(PoseGraph, HeldScalesSpreadOverTheInterval) {
+  std::vector<Sim3d> nodes;
+  for (int k = 0; k < 8; ++k) nodes.push_back(Sim3d(Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.1 * k, 0, 0))));
+  std::vector<PoseGraphEdge> edges;
+  for (int k = 0; k + 1 < 8; ++k) edges.push_back({k, k + 1, nodes[k] * nodes[k + 1].Inverse(), 1.0});
+  std::vector<bool> fixed(8, false), held(8, false);
+  fixed[0] = fixed[1] = true;
+  for (int k = 6; k < 8; ++k) {
+    held[k] = true;
+    nodes[k].log_scale = std::log(0.5);
+  }
+  ASSERT_TRUE(SolvePoseGraph(&nodes, fixed, edges, {}, &held).usable);
+  EXPECT_DOUBLE_EQ(nodes[6].log_scale, std::log(0.5));
+  EXPECT_DOUBLE_EQ(nodes[1].log_scale, 0.0);
+  for (int k = 2; k < 6; ++k) {
+    EXPECT_LT(nodes[k].log_scale, nodes[k - 1].log_scale + 1e-9) << k;  // a monotone ramp
+    EXPECT_GT(nodes[k].log_scale, std::log(0.5) - 1e-9) << k;
+  }
+}
+
 }  // namespace
 }  // namespace monotag

@@ -117,7 +117,10 @@ nlohmann::json MetricJson(const MetricOptions& m) {
           {"marker_keyframe_baseline_ratio", m.marker_keyframe_baseline_ratio},
           {"seed_max_rotation_disagreement_deg", m.seed_max_rotation_disagreement_deg},
           {"seed_max_direction_disagreement_deg", m.seed_max_direction_disagreement_deg},
-          {"min_map_points_for_orb", m.min_map_points_for_orb}};
+          {"min_map_points_for_orb", m.min_map_points_for_orb},
+          {"reanchoring", m.reanchoring},
+          {"reanchor_min_discrepancy", m.reanchor_min_discrepancy},
+          {"reanchor_min_sigmas", m.reanchor_min_sigmas}};
 }
 
 void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
@@ -142,6 +145,9 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   f.Get("seed_max_rotation_disagreement_deg", &m->seed_max_rotation_disagreement_deg);
   f.Get("seed_max_direction_disagreement_deg", &m->seed_max_direction_disagreement_deg);
   f.Get("min_map_points_for_orb", &m->min_map_points_for_orb);
+  f.Get("reanchoring", &m->reanchoring);
+  f.Get("reanchor_min_discrepancy", &m->reanchor_min_discrepancy);
+  f.Get("reanchor_min_sigmas", &m->reanchor_min_sigmas);
   f.Finish();
   if (!(m->marker_sigma_px > 0) || !(m->marker_huber_px > 0) || !(m->max_marker_rms_px > 0))
     throw ConfigError("metric: marker_sigma_px, marker_huber_px and max_marker_rms_px must be positive");

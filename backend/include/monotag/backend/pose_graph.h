@@ -32,7 +32,10 @@ struct PoseGraphSummary {
   std::string brief;
 };
 
+// `scale_held` (optional): nodes whose log scale stays at its initial value while rotation
+// and translation move (re-anchoring holds the measured scale of a region).
 PoseGraphSummary SolvePoseGraph(std::vector<Sim3d>* camera_from_world, const std::vector<bool>& fixed,
-                                const std::vector<PoseGraphEdge>& edges, const PoseGraphOptions& options);
+                                const std::vector<PoseGraphEdge>& edges, const PoseGraphOptions& options,
+                                const std::vector<bool>* scale_held = nullptr);
 
 }  // namespace monotag

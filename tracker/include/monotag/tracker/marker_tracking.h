@@ -42,6 +42,12 @@ struct MetricOptions {
   double seed_max_rotation_disagreement_deg = 2.0;
   double seed_max_direction_disagreement_deg = 20.0;
   int min_map_points_for_orb = 50;
+  // Interval re-anchoring: at a new anchor B of a metric map, the B-region keyframes' scale
+  // (marker-measured travel against map travel) is corrected only when it differs by more
+  // than 3 % and more than 3 standard deviations.
+  bool reanchoring = true;
+  double reanchor_min_discrepancy = 0.03;
+  double reanchor_min_sigmas = 3.0;
 };
 
 // The static-marker evidence of one frame from admission: accepted markers at full weight,
@@ -97,6 +103,24 @@ struct MetricisationResult {
   double residual_m = 0.0;
 };
 MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOptions& options);
+
+// Interval metric consistency (DESIGN.md §5): in a metric map, an unregistered anchor B seen
+// (resolved) from enough keyframes with enough marker-measured travel tells the scale of
+// the map around B. When it disagrees, a Sim(3) essential graph with the keyframes that
+// observe registered anchors fixed (region A) and the B-region keyframes held at the
+// measured scale spreads the correction over the interval between them; committed only if
+// B can then be registered consistently, rolled back otherwise.
+struct ReanchorResult {
+  bool attempted = false;  // the discrepancy passed the 3 % and 3 sigma gate
+  bool committed = false;
+  std::string reason;
+  int marker = -1;
+  double scale = 1.0;  // metres per map unit measured around B
+  double sigma = 0.0;
+  int region_keyframes = 0, fixed_keyframes = 0;
+  std::vector<std::string> registrations;  // anchors registered by the commit check
+};
+ReanchorResult TryReanchor(const Camera& camera, Map* map, const MetricOptions& options);
 
 // Median distance from the camera to the markers of an observation set (for baselines).
 double MedianMarkerDistance(const std::vector<KeyFrameMarker>& markers);
