@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
+#include "e2e_support.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/eval/evaluate.h"
@@ -16,21 +17,10 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
-int Monotag(const std::string& arguments) {
-  const std::string command = std::string(MONOTAG_BINARY) + " -v 0 " + arguments + " > /dev/null 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-fs::path Temp(const std::string& name) { return fs::temp_directory_path() / ("monotag_full_" + name); }
-
-nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadTextFile(path.string())); }
-
-std::vector<nlohmann::json> ReadLines(const fs::path& path) {
-  std::vector<nlohmann::json> lines;
-  ForEachDataLine(path.string(), [&](const std::string& line, int) { lines.push_back(nlohmann::json::parse(line)); });
-  return lines;
-}
+using e2e::Monotag;
+using e2e::ReadJson;
+fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_full_", name); }
+std::vector<nlohmann::json> ReadLines(const fs::path& path) { return e2e::ReadJsonLines(path); }
 
 bool HasEvent(const fs::path& out, const std::string& type) {
   for (const auto& e : ReadLines(out / "events.jsonl"))

@@ -10,6 +10,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "e2e_support.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
 #include "monotag/core/trajectory.h"
@@ -19,18 +20,13 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
-const std::string kMonotag = MONOTAG_BINARY;
 const std::string kShared = MONOTAG_SHARED_DATA_DIR;
 
-int Monotag(const std::string& arguments) {
-  const std::string command = kMonotag + " -v 0 " + arguments + " > /dev/null 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using e2e::Monotag;
 
 fs::path Temp(const std::string& name) { return fs::temp_directory_path() / ("monotag_e2e_" + name); }
 
-nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadTextFile(path.string())); }
+using e2e::ReadJson;
 
 TEST(MarkerRun, DeskLoopIsMetricToMillimetresAndDeterministic) {
   const fs::path rec = Temp("desk_rec"), out = Temp("desk_out"), again = Temp("desk_again");

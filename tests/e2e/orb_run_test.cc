@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "e2e_support.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/eval/evaluate.h"
@@ -14,13 +15,8 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
-int Monotag(const std::string& arguments) {
-  const std::string command = std::string(MONOTAG_BINARY) + " -v 0 " + arguments + " > /dev/null 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-fs::path Temp(const std::string& name) { return fs::temp_directory_path() / ("monotag_orb_" + name); }
+using e2e::Monotag;
+fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_orb_", name); }
 
 TEST(OrbRun, DeskLoopShapeIsAccurateAndRunsAreByteIdentical) {
   const fs::path rec = Temp("desk_rec"), out = Temp("desk_out"), again = Temp("desk_again");

@@ -1,0 +1,35 @@
+#pragma once
+// What the end-to-end tests share: running the `monotag` binary, temporary paths, JSON.
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "monotag/core/file_io.h"
+
+namespace monotag::e2e {
+
+// Runs `monotag -v 0 ARGUMENTS` quietly; returns its exit code (-1 if it did not exit).
+inline int Monotag(const std::string& arguments) {
+  const std::string command = std::string(MONOTAG_BINARY) + " -v 0 " + arguments + " > /dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+inline std::filesystem::path TempPath(const std::string& prefix, const std::string& name) {
+  return std::filesystem::temp_directory_path() / (prefix + name);
+}
+
+inline nlohmann::json ReadJson(const std::filesystem::path& path) {
+  return nlohmann::json::parse(ReadTextFile(path.string()));
+}
+
+inline std::vector<nlohmann::json> ReadJsonLines(const std::filesystem::path& path) {
+  std::vector<nlohmann::json> lines;
+  ForEachDataLine(path.string(), [&](const std::string& line, int) { lines.push_back(nlohmann::json::parse(line)); });
+  return lines;
+}
+
+}  // namespace monotag::e2e
