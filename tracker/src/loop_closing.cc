@@ -207,8 +207,7 @@ LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe,
   return result;
 }
 
-LoopCorrection CloseLoop(const Camera& camera, Map* map, const LoopResult& loop, const LoopOptions& options) {
-  (void)camera;
+LoopCorrection CloseLoop(Map* map, const LoopResult& loop, const LoopOptions& options) {
   LoopCorrection correction;
   const KeyFrameId current = loop.keyframe;
   const Rigid3d current_before = map->keyframe(current).camera_from_world;

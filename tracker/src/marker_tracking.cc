@@ -410,10 +410,6 @@ MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOpt
   return result;
 }
 
-}  // namespace monotag
-
-namespace monotag {
-
 ReanchorResult TryReanchor(const Camera& camera, Map* map, const MetricOptions& options) {
   ReanchorResult result;
   result.reason = "no_candidate_anchor";

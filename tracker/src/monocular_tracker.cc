@@ -510,7 +510,7 @@ void MonocularTracker::TryLoopClosure(Map* map, KeyFrameId keyframe, const Pendi
     events_.push_back({"loop_rejected", current.frame, current.timestamp_ns, map_index, loop.reason});
     return;
   }
-  const LoopCorrection correction = CloseLoop(camera_, map, loop, options_.loop);
+  const LoopCorrection correction = CloseLoop(map, loop, options_.loop);
   GlobalBundleAdjustment(camera_, map, options_.local_bundle);
   velocity_.translation /= correction.scale;
   events_.push_back({"loop_accepted", current.frame, current.timestamp_ns, map_index,

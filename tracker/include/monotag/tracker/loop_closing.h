@@ -51,6 +51,6 @@ struct LoopCorrection {
   int window = 0, fused = 0, edges = 0;
 };
 
-LoopCorrection CloseLoop(const Camera& camera, Map* map, const LoopResult& loop, const LoopOptions& options);
+LoopCorrection CloseLoop(Map* map, const LoopResult& loop, const LoopOptions& options);
 
 }  // namespace monotag
