@@ -102,6 +102,8 @@ nlohmann::json MetricJson(const MetricOptions& m) {
           {"seed_max_rms_px", m.seed_max_rms_px},
           {"seed_min_side_px", m.seed_min_side_px},
           {"max_marker_rms_px", m.max_marker_rms_px},
+          {"subset_veto_jump_m", m.subset_veto_jump_m},
+          {"subset_veto_min_unexplained", m.subset_veto_min_unexplained},
           {"marker_sigma_px", m.marker_sigma_px},
           {"marker_huber_px", m.marker_huber_px},
           {"assist_weight", m.assist_weight},
@@ -129,6 +131,8 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   f.Get("seed_max_rms_px", &m->seed_max_rms_px);
   f.Get("seed_min_side_px", &m->seed_min_side_px);
   f.Get("max_marker_rms_px", &m->max_marker_rms_px);
+  f.Get("subset_veto_jump_m", &m->subset_veto_jump_m);
+  f.Get("subset_veto_min_unexplained", &m->subset_veto_min_unexplained);
   f.Get("marker_sigma_px", &m->marker_sigma_px);
   f.Get("marker_huber_px", &m->marker_huber_px);
   f.Get("assist_weight", &m->assist_weight);

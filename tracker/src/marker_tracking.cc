@@ -188,44 +188,64 @@ MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vect
     for (const Rigid3d& h : m->camera_from_marker) starts.push_back(h * world_from_marker.Inverse());
   }
   if (predicted) starts.push_back(*predicted);
-  std::vector<int> excluded;
-  for (int round = 0; round < 2; ++round) {
-    double best_rms = std::numeric_limits<double>::infinity(), best_worst = 0.0;
-    JointBundleProblem best;
-    JointBundleSummary best_summary;
-    std::vector<int> best_ids;
-    for (const Rigid3d& start : starts) {
-      JointBundleProblem problem;
-      problem.camera_from_world = {start};
-      problem.camera_fixed = {false};
-      std::vector<int> ids;
-      AddFixedAnchors(map, markers, excluded, &problem, &ids);
-      if (problem.marker_observations.empty()) break;
-      const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 20));
-      const auto [rms, worst] = FullWeightRms(problem, summary);
-      if (!summary.usable || rms >= best_rms) continue;
-      best_rms = rms;
-      best_worst = worst;
-      best = problem;
-      best_summary = summary;
-      best_ids = ids;
+  // Consensus over anchors: every start is scored by how many visible anchors it explains
+  // (then by their RMS); those it does not explain leave the joint solve.
+  const Rigid3d* best_start = nullptr;
+  int best_count = -1;
+  double best_sum = 0.0;
+  for (const Rigid3d& start : starts) {
+    int count = 0;
+    double sum = 0.0;
+    for (const KeyFrameMarker* m : visible) {
+      const MarkerLandmark& landmark = map.markers().at(m->id);
+      const double rms = MarkerObservationRms(camera, start, landmark.world_from_marker, landmark.side_m, m->corners_px);
+      if (!(rms <= 2.0 * options.max_marker_rms_px)) continue;
+      ++count;
+      sum += rms * rms;
     }
-    if (!std::isfinite(best_rms)) break;
-    if (best_worst > options.max_marker_rms_px && round == 0 && best.marker_observations.size() > 2) {
-      // A marker that the others contradict (moved, misdetected) leaves the solve once.
-      for (size_t i = 0; i < best.marker_observations.size(); ++i)
-        if (best_summary.marker_rms_px[i] > options.max_marker_rms_px) excluded.push_back(best_ids[i]);
-      continue;
+    if (count > best_count || (count == best_count && sum < best_sum)) {
+      best_start = &start;
+      best_count = count;
+      best_sum = sum;
     }
-    result.camera_from_world = best.camera_from_world[0];
-    result.rms_px = best_rms;
-    for (size_t i = 0; i < best_ids.size(); ++i)
-      if (best.marker_observations[i].weight >= 1.0) result.marker_ids.push_back(best_ids[i]);
-    result.ok = best_worst <= options.max_marker_rms_px;
-    result.reason = result.ok ? "ok" : "marker_rms";
+  }
+  if (!best_start) {
+    result.reason = "no_pose_hypothesis";
     return result;
   }
-  result.reason = "marker_rms";
+  std::vector<int> excluded;
+  for (const KeyFrameMarker* m : visible) {
+    const MarkerLandmark& landmark = map.markers().at(m->id);
+    const double rms =
+        MarkerObservationRms(camera, *best_start, landmark.world_from_marker, landmark.side_m, m->corners_px);
+    if (!(rms <= 2.0 * options.max_marker_rms_px)) excluded.push_back(m->id);
+  }
+  JointBundleProblem problem;
+  problem.camera_from_world = {*best_start};
+  problem.camera_fixed = {false};
+  std::vector<int> ids;
+  AddFixedAnchors(map, markers, excluded, &problem, &ids);
+  const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 20));
+  const auto [rms, worst] = FullWeightRms(problem, summary);
+  if (!summary.usable || !std::isfinite(rms)) {
+    result.reason = "marker_rms";
+    return result;
+  }
+  result.camera_from_world = problem.camera_from_world[0];
+  result.rms_px = rms;
+  for (size_t i = 0; i < ids.size(); ++i)
+    if (problem.marker_observations[i].weight >= 1.0) result.marker_ids.push_back(ids[i]);
+  result.ok = worst <= options.max_marker_rms_px;
+  result.reason = result.ok ? "ok" : "marker_rms";
+  // Subset-switch veto (DESIGN.md §5): a pose that leaves >= 2 of >= 3 visible anchors
+  // unexplained and jumps away from the prediction is a different subset's story.
+  const int unexplained = static_cast<int>(visible.size() - result.marker_ids.size());
+  if (result.ok && predicted && visible.size() >= 3 && unexplained >= options.subset_veto_min_unexplained &&
+      (result.camera_from_world.Inverse().translation - predicted->Inverse().translation).norm() >
+          options.subset_veto_jump_m) {
+    result.ok = false;
+    result.reason = "subset_switch_veto";
+  }
   return result;
 }
 

@@ -21,6 +21,10 @@ struct MetricOptions {
   double seed_max_rms_px = 1.0;      // a strong anchor observation may seed a metric map
   double seed_min_side_px = 20.0;
   double max_marker_rms_px = 2.5;    // a marker-supported pose explains its markers within it
+  // Subset-switch veto: a marker-only pose explaining >= 2 fewer of >= 3 visible anchors and
+  // jumping more than this from the prediction is refused.
+  double subset_veto_jump_m = 0.05;
+  int subset_veto_min_unexplained = 2;
   double marker_sigma_px = 0.5;
   double marker_huber_px = 2.0;
   double assist_weight = 0.05;       // quality-rejected neighbours: low-weight corners only
@@ -60,15 +64,17 @@ const KeyFrameMarker* StrongestSeed(const std::vector<KeyFrameMarker>& markers, 
 
 struct MarkerPose {
   bool ok = false;
-  std::string reason;  // "ok", "no_registered_anchor", "unresolved_alone", "marker_rms"
+  std::string reason;  // "ok", "no_registered_anchor", "unresolved_alone", "no_pose_hypothesis",
+                       // "marker_rms", "subset_switch_veto"
   Rigid3d camera_from_world;
   std::vector<int> marker_ids;
   double rms_px = 0.0;
 };
 
-// The camera pose explained by the registered anchors of `map` seen in `markers`: every
-// pose hypothesis of every visible anchor is refined over all of them and the best kept.
-// An unresolved marker alone gives a pose only when the prediction picks its branch.
+// The camera pose explained by the registered anchors of `map` seen in `markers`: the pose
+// hypothesis (of any visible anchor, or the prediction) that explains most of them starts a
+// joint solve over those it explains. An unresolved marker alone gives no pose, and a pose
+// from a switched subset that jumps from the prediction is vetoed.
 MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vector<KeyFrameMarker>& markers,
                            const std::optional<Rigid3d>& predicted, const MetricOptions& options);
 
