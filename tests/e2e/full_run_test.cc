@@ -195,5 +195,28 @@ TEST(FullRun, RealArucoVideoMarkerMapMatchesTheMarkerOnlyOne) {
   EXPECT_LE(worst, 0.01);
 }
 
+// The config sections of the SLAM modes refuse unknown keys and bad values (exit 2) before
+// anything is written, and an existing output is never replaced without --force (exit 3).
+TEST(FullRun, BadConfigIsRefusedAndNothingIsOverwritten) {
+  const fs::path rec = Temp("bad_rec");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 5 --out " + rec.string() + " --force"), 0);
+  for (const std::string set : {"tracker.nonsense=1", "tracker.keyframe_interval=0", "tracker.keyframe_inlier_ratio=1.5",
+                                "metric.nonsense=1", "metric.assist_weight=2", "metric.marker_sigma_px=0",
+                                "metric.scale_min_keyframes=1", "output.nonsense=true", "output.arbitrary_scale=7"}) {
+    const fs::path out = Temp("bad_set_out");
+    fs::remove_all(out);
+    EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --set " + set), 2) << set;
+    EXPECT_FALSE(fs::exists(out)) << set;
+  }
+  const fs::path kept = Temp("kept");
+  fs::remove_all(kept);
+  fs::create_directories(kept);
+  WriteFileAtomically((kept / "keep.txt").string(), "x");
+  EXPECT_EQ(Monotag("run " + rec.string() + " --out " + kept.string()), 3);
+  EXPECT_EQ(ReadTextFile((kept / "keep.txt").string()), "x");
+  EXPECT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + kept.string()), 3);
+  EXPECT_TRUE(fs::exists(kept / "keep.txt"));
+}
+
 }  // namespace
 }  // namespace monotag
