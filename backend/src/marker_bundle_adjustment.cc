@@ -14,10 +14,6 @@ namespace {
 // A pose as Ceres parameter blocks at a stable address: quaternion x y z w, translation.
 using internal::PoseBlock;
 
-std::array<Eigen::Vector3d, 4> Corners(double side_m) {
-  const double h = side_m / 2.0;
-  return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
-}
 
 double Rms(const Camera& camera, const std::vector<PoseBlock>& cameras, const std::vector<PoseBlock>& markers,
            const std::vector<double>& side_m, const std::vector<MarkerCornerObservation>& observations,
@@ -39,10 +35,15 @@ double Rms(const Camera& camera, const std::vector<PoseBlock>& cameras, const st
 
 }  // namespace
 
+std::array<Eigen::Vector3d, 4> MarkerCornersInMarker(double side_m) {
+  const double h = side_m / 2.0;
+  return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
+}
+
 double MarkerObservationRms(const Camera& camera, const Rigid3d& camera_from_world, const Rigid3d& world_from_marker,
                             double side_m, const std::array<Eigen::Vector2d, 4>& corners_px) {
   const Rigid3d camera_from_marker = camera_from_world * world_from_marker;
-  const auto corners = Corners(side_m);
+  const auto corners = MarkerCornersInMarker(side_m);
   double sum = 0.0;
   for (int k = 0; k < 4; ++k) {
     const auto pixel = camera.Project(camera_from_marker * corners[k]);
@@ -53,7 +54,7 @@ double MarkerObservationRms(const Camera& camera, const Rigid3d& camera_from_wor
 }
 
 std::array<Eigen::Vector3d, 4> ObservedCornersInSlot(const MarkerCornerObservation& observation, double slot_side_m) {
-  auto corners = Corners(observation.member_side_m > 0 ? observation.member_side_m : slot_side_m);
+  auto corners = MarkerCornersInMarker(observation.member_side_m > 0 ? observation.member_side_m : slot_side_m);
   for (auto& c : corners) c = observation.slot_from_marker * c;
   return corners;
 }

@@ -23,9 +23,7 @@ struct Fixture {
     KeyFrame kf;
     kf.frame = FrameId(frame);
     kf.camera_from_world = renderer->Truth(frame).world_from_camera.Inverse();
-    for (size_t i = 0; i < features.keypoints.size(); ++i)
-      kf.keypoints.push_back({features.keypoints[i].pixel, features.bearings[i], features.keypoints[i].octave,
-                              features.keypoints[i].angle_rad, features.descriptors[i]});
+    kf.keypoints = ToKeyPointObservations(features);
     const KeyFrameId id = map.AddKeyFrame(kf);
     const Rigid3d world_from_camera = kf.camera_from_world.Inverse();
     for (size_t i = 0; i < features.keypoints.size(); ++i) {

@@ -7,6 +7,7 @@
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
+#include "monotag/tracker/frame_tracker.h"
 #include "monotag/tracker/local_mapping.h"
 
 namespace monotag {
@@ -22,9 +23,7 @@ struct Fixture {
     KeyFrame kf;
     kf.frame = FrameId(frame);
     kf.camera_from_world = renderer->Truth(frame).world_from_camera.Inverse();
-    for (size_t i = 0; i < features.keypoints.size(); ++i)
-      kf.keypoints.push_back({features.keypoints[i].pixel, features.bearings[i], features.keypoints[i].octave,
-                              features.keypoints[i].angle_rad, features.descriptors[i]});
+    kf.keypoints = ToKeyPointObservations(features);
     return map.AddKeyFrame(kf);
   }
 };

@@ -106,6 +106,15 @@ FrameMarkerResult MarkerFrontEnd::Process(const RecordingFrame& frame, const Cam
   return result;
 }
 
+nlohmann::json CornersWorldJson(const Rigid3d& world_from_marker, double side_m) {
+  nlohmann::json corners = nlohmann::json::array();
+  for (const Eigen::Vector3d& c : MarkerCornersInMarker(side_m)) {
+    const Eigen::Vector3d w = world_from_marker * c;
+    corners.push_back({w.x(), w.y(), w.z()});
+  }
+  return corners;
+}
+
 void SetAnchorConsistency(const Camera& camera, const std::vector<AdmittedMarker>& markers,
                           const std::map<int, std::pair<Rigid3d, double>>& world_from_marker_and_side,
                           CameraRecord* record) {

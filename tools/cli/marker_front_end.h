@@ -50,6 +50,9 @@ class MarkerFrontEnd {
   int cache_hits_ = 0;
 };
 
+// A marker's four corners in the world, as JSON [[x, y, z], ...] (marker_map.json).
+nlohmann::json CornersWorldJson(const Rigid3d& world_from_marker, double side_m);
+
 // Anchor consistency of a published pose: how well it explains every admitted static
 // marker of its map in the frame, including those it did not use (DESIGN.md §4).
 void SetAnchorConsistency(const Camera& camera, const std::vector<AdmittedMarker>& markers,

@@ -107,13 +107,7 @@ void RunMarkers(const RunArgs& args, const MarkerSetup& setup, Recording recordi
     WriteTumTrajectory(out + "/maps/" + map.map_id + ".tum", map_trajectories[m]);
     nlohmann::json markers = nlohmann::json::array();
     for (const auto& [id, pose] : map.world_from_marker) {
-      nlohmann::json corners = nlohmann::json::array();
-      const double h = map.side_m.at(id) / 2;
-      for (const Eigen::Vector3d& c : {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0),
-                                       Eigen::Vector3d(-h, -h, 0)}) {
-        const Eigen::Vector3d w = pose * c;
-        corners.push_back({w.x(), w.y(), w.z()});
-      }
+      const nlohmann::json corners = CornersWorldJson(pose, map.side_m.at(id));
       const auto it = map.observations.find(id);
       markers.push_back({{"id", id}, {"side_m", map.side_m.at(id)}, {"state", "registered"},
                          {"world_from_marker", PoseToJson(pose)}, {"corners_world_m", corners},

@@ -99,15 +99,9 @@ nlohmann::json MarkerMapJson(const Atlas& atlas) {
       int observations = 0;
       for (const auto& [k, kf] : map.keyframes())
         for (const KeyFrameMarker& o : kf.markers) observations += o.id == id;
-      nlohmann::json corners;  // null for a candidate: its pose is not known yet
-      if (marker.registered) {
-        const double h = marker.side_m / 2;
-        for (const Eigen::Vector3d& c : {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0),
-                                         Eigen::Vector3d(-h, -h, 0)}) {
-          const Eigen::Vector3d w = marker.world_from_marker * c;
-          corners.push_back({w.x(), w.y(), w.z()});
-        }
-      }
+      // null for a candidate: its pose is not known yet
+      const nlohmann::json corners =
+          marker.registered ? CornersWorldJson(marker.world_from_marker, marker.side_m) : nlohmann::json();
       markers.push_back({{"id", id}, {"side_m", marker.side_m}, {"state", marker.registered ? "registered" : "candidate"},
                          {"world_from_marker", marker.registered ? PoseToJson(marker.world_from_marker) : nlohmann::json()},
                          {"corners_world_m", corners}, {"keyframe_observations", observations}});
@@ -128,6 +122,10 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
   std::map<std::string, int> invalid_reasons, valid_by_source;
   std::vector<int> valid_per_map(num_maps, 0);
   int valid = 0, valid_after_first_marker = 0, recovered_later = 0;
+  std::vector<std::map<int, std::pair<Rigid3d, double>>> anchors_of_map(num_maps);  // registered ones
+  for (size_t m = 0; m < num_maps; ++m)
+    for (const auto& [id, marker] : atlas.maps()[m]->markers())
+      if (marker.registered) anchors_of_map[m][id] = {marker.world_from_marker, marker.side_m};
   std::string frames_jsonl;
   for (size_t i = 0; i < tracker.frames().size(); ++i) {
     const TrackedFrame& t = tracker.frames()[i];
@@ -150,12 +148,7 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
       c.metric_recovered_later = metric && !t.metric_at_capture;
       c.inliers = t.inliers;
       c.rms_px = t.marker_rms_px;
-      if (metric) {
-        std::map<int, std::pair<Rigid3d, double>> anchors;
-        for (const auto& [id, marker] : atlas.maps()[t.map]->markers())
-          if (marker.registered) anchors[id] = {marker.world_from_marker, marker.side_m};
-        SetAnchorConsistency(*run.camera, run.static_markers[i], anchors, &c);
-      }
+      if (metric) SetAnchorConsistency(*run.camera, run.static_markers[i], anchors_of_map[t.map], &c);
       trajectories[t.map].push_back({t.timestamp_ns, c.world_from_camera});
       ++valid_per_map[t.map];
       ++valid_by_source[t.source];

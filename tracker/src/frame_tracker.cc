@@ -7,6 +7,15 @@
 
 namespace monotag {
 
+std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& features) {
+  std::vector<KeyPointObservation> keypoints;
+  keypoints.reserve(features.keypoints.size());
+  for (size_t i = 0; i < features.keypoints.size(); ++i)
+    keypoints.push_back({features.keypoints[i].pixel, features.bearings[i], features.keypoints[i].octave,
+                         features.keypoints[i].angle_rad, features.descriptors[i]});
+  return keypoints;
+}
+
 FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
                                const OrbFeatures& features, const Rigid3d& predicted_camera_from_world,
                                const FrameTrackingOptions& options) {

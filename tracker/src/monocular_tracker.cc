@@ -19,9 +19,7 @@ KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PendingFrame& frame, c
   kf.timestamp_ns = frame.timestamp_ns;
   kf.camera_from_world = camera_from_world;
   const OrbFeatures& f = frame.features;
-  for (size_t i = 0; i < f.keypoints.size(); ++i)
-    kf.keypoints.push_back({f.keypoints[i].pixel, f.bearings[i], f.keypoints[i].octave, f.keypoints[i].angle_rad,
-                            f.descriptors[i]});
+  kf.keypoints = ToKeyPointObservations(f);
   const KeyFrameId id = map->AddKeyFrame(std::move(kf));
   map->SetFrameAnchor(FrameId(frame.frame), {id, Rigid3d()});
   const int map_index = static_cast<int>(map->id().value());

@@ -46,6 +46,9 @@ MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>
                                       const std::vector<MarkerCornerObservation>& observations,
                                       const MarkerBundleOptions& options);
 
+// The four corners of a marker of side `side_m` in its own frame, in the canonical order.
+std::array<Eigen::Vector3d, 4> MarkerCornersInMarker(double side_m);
+
 // Corner reprojection RMS of one observation for given poses (infinity if not projectable).
 double MarkerObservationRms(const Camera& camera, const Rigid3d& camera_from_world, const Rigid3d& world_from_marker,
                             double side_m, const std::array<Eigen::Vector2d, 4>& corners_px);

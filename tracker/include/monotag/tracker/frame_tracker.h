@@ -31,6 +31,9 @@ struct FrameTrackingResult {
   std::vector<std::pair<int, MapPointId>> inlier_matches;  // keypoint index -> map point
 };
 
+// A frame's features as the keypoints of a keyframe.
+std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& features);
+
 FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
                                const OrbFeatures& features, const Rigid3d& predicted_camera_from_world,
                                const FrameTrackingOptions& options = {});
