@@ -7,6 +7,7 @@ add_library(monotag_tracker
   src/local_mapping.cc
   src/loop_closing.cc
   src/map_correction.cc
+  src/map_merging.cc
   src/monocular_tracker.cc
   src/place_recognition.cc
   src/rigid_group_pose.cc

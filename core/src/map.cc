@@ -184,6 +184,59 @@ void Map::ApplySimilarity(const Sim3d& new_from_old) {
   ++revision_;
 }
 
+Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
+  MONOTAG_CHECK(other != this, "a map cannot absorb itself");
+  MONOTAG_CHECK(HasKeyFrame(attach_to), "unknown keyframe to attach to");
+  AbsorbedIds ids;
+  for (const auto& [id, kf] : other->keyframes_) ids.keyframes[id] = KeyFrameId(next_keyframe_++);
+  for (const auto& [id, point] : other->points_) ids.points[id] = MapPointId(next_point_++);
+  auto keyframe_id = [&](KeyFrameId id) { return id.valid() ? ids.keyframes.at(id) : id; };
+  const KeyFrameId other_root = other->keyframes_.empty() ? KeyFrameId() : other->keyframes_.begin()->first;
+  for (auto& [old_id, kf] : other->keyframes_) {
+    kf.id = keyframe_id(old_id);
+    for (MapPointId& p : kf.point_of_keypoint)
+      if (p.valid()) p = ids.points.at(p);
+    kf.parent = old_id == other_root ? attach_to : keyframe_id(kf.parent);
+    std::set<KeyFrameId> children;
+    for (const KeyFrameId c : kf.children) children.insert(keyframe_id(c));
+    kf.children = children;
+    std::map<KeyFrameId, int> covisibility;
+    for (const auto& [k, w] : kf.covisibility) covisibility[keyframe_id(k)] = w;
+    kf.covisibility = covisibility;
+    std::set<KeyFrameId> loops;
+    for (const KeyFrameId k : kf.loop_edges) loops.insert(keyframe_id(k));
+    kf.loop_edges = loops;
+    const KeyFrameId new_id = kf.id;
+    keyframes_.emplace(new_id, std::move(kf));
+  }
+  if (other_root.valid()) mutable_keyframe(attach_to).children.insert(ids.keyframes.at(other_root));
+  for (auto& [old_id, point] : other->points_) {
+    point.id = ids.points.at(old_id);
+    point.reference = keyframe_id(point.reference);
+    std::map<KeyFrameId, int> observations;
+    for (const auto& [k, index] : point.observations) observations[keyframe_id(k)] = index;
+    point.observations = observations;
+    const MapPointId new_id = point.id;
+    points_.emplace(new_id, std::move(point));
+  }
+  for (const auto& [frame, anchor] : other->frame_anchors_)
+    frame_anchors_[frame] = {keyframe_id(anchor.reference), anchor.camera_from_reference};
+  for (const auto& [id, marker] : other->markers_) {
+    MarkerLandmark& here = markers_[id];
+    if (!here.registered) here = marker;
+  }
+  metric_ = metric_ || other->metric_;
+  revision_ = std::max(revision_, other->revision_) + 1;
+  other->keyframes_.clear();
+  other->points_.clear();
+  other->frame_anchors_.clear();
+  other->markers_.clear();
+  ++other->revision_;
+  return ids;
+}
+
+std::string MapName(int index) { return "map_" + std::to_string(index); }
+
 Map& Atlas::CreateMap() {
   maps_.push_back(std::make_unique<Map>(MapId(static_cast<MapId::ValueType>(maps_.size()))));
   return *maps_.back();

@@ -98,6 +98,40 @@ TEST(Map, ErasingAKeyFrameKeepsFramePosesAndReparentsChildren) {
   EXPECT_FALSE(f.map.keyframe(f.kfs[0]).point_of_keypoint[0].valid());
 }
 
+// An Atlas merge: the absorbed map's keyframes, points, frames and markers arrive under
+// fresh ids with every cross-reference rewritten; markers known here keep this map's value.
+TEST(Map, AbsorbingAMapKeepsEveryReferenceAndPose) {
+  Fixture here, there;
+  here.map.mutable_marker(3).registered = true;
+  here.map.mutable_marker(3).world_from_marker.translation = Eigen::Vector3d(1, 0, 0);
+  there.map.mutable_marker(3).registered = true;
+  there.map.mutable_marker(3).world_from_marker.translation = Eigen::Vector3d(9, 0, 0);
+  there.map.mutable_marker(4).registered = true;
+  there.map.SetFrameAnchor(FrameId(125), {there.kfs[2], Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0))});
+  const Rigid3d frame_before = *there.map.FrameCameraFromWorld(FrameId(125));
+  const Eigen::Vector3d point_in_camera =
+      there.map.keyframe(there.kfs[1]).camera_from_world * there.map.map_point(there.points[4]).position_world;
+
+  const Map::AbsorbedIds ids = here.map.Absorb(&there.map, here.kfs[3]);
+  EXPECT_TRUE(there.map.empty());
+  EXPECT_EQ(here.map.keyframes().size(), 8u);
+  EXPECT_EQ(here.map.map_points().size(), 30u);
+  const KeyFrameId k1 = ids.keyframes.at(there.kfs[1]);
+  const MapPointId p4 = ids.points.at(there.points[4]);
+  EXPECT_EQ(here.map.keyframe(k1).point_of_keypoint[4], p4);
+  EXPECT_EQ(here.map.map_point(p4).observations.count(k1), 1u);
+  EXPECT_EQ(here.map.keyframe(k1).covisibility.at(ids.keyframes.at(there.kfs[0])), 10);
+  EXPECT_LT((here.map.keyframe(k1).camera_from_world * here.map.map_point(p4).position_world - point_in_camera).norm(),
+            1e-12);
+  EXPECT_EQ(here.map.keyframe(ids.keyframes.at(there.kfs[0])).parent, here.kfs[3]);
+  EXPECT_TRUE(here.map.keyframe(here.kfs[3]).children.count(ids.keyframes.at(there.kfs[0])));
+  const Rigid3d frame_after = *here.map.FrameCameraFromWorld(FrameId(125));
+  EXPECT_LT((frame_after.translation - frame_before.translation).norm(), 1e-12);
+  EXPECT_EQ(here.map.markers().at(3).world_from_marker.translation.x(), 1.0);
+  EXPECT_TRUE(here.map.markers().at(4).registered);
+  EXPECT_THROW(here.map.Absorb(&here.map, here.kfs[0]), RunError);
+}
+
 TEST(Atlas, MapsGetTheirOwnIds) {
   Atlas atlas;
   EXPECT_EQ(atlas.current(), nullptr);

@@ -67,11 +67,14 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"search_radius_px", t.tracking.search_radius_px},
           {"min_tracking_inliers", t.tracking.min_inliers},
           {"min_parallax_deg", t.triangulation.min_parallax_deg},
+          {"min_baseline_depth_ratio", t.triangulation.min_baseline_depth_ratio},
           {"triangulation_neighbours", t.triangulation_neighbours},
           {"max_lost_frames", t.max_lost_frames},
           {"relocalization_keyframes", t.relocalization_keyframes},
           {"final_bundle_iterations", t.final_bundle_iterations},
           {"loop_closure", t.loop.enabled},
+          {"merge_maps", t.merge_maps},
+          {"merge_max_anchor_disagreement_m", t.merge_max_anchor_disagreement_m},
           {"loop_min_inliers", t.loop.min_inliers}};
 }
 
@@ -83,11 +86,14 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("search_radius_px", &t->tracking.search_radius_px);
   f.Get("min_tracking_inliers", &t->tracking.min_inliers);
   f.Get("min_parallax_deg", &t->triangulation.min_parallax_deg);
+  f.Get("min_baseline_depth_ratio", &t->triangulation.min_baseline_depth_ratio);
   f.Get("triangulation_neighbours", &t->triangulation_neighbours);
   f.Get("max_lost_frames", &t->max_lost_frames);
   f.Get("relocalization_keyframes", &t->relocalization_keyframes);
   f.Get("final_bundle_iterations", &t->final_bundle_iterations);
   f.Get("loop_closure", &t->loop.enabled);
+  f.Get("merge_maps", &t->merge_maps);
+  f.Get("merge_max_anchor_disagreement_m", &t->merge_max_anchor_disagreement_m);
   f.Get("loop_min_inliers", &t->loop.min_inliers);
   f.Finish();
   if (t->orb.num_features < 100 || t->keyframe_interval < 1 || t->tracking.min_inliers < 6 ||

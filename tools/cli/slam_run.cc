@@ -20,8 +20,6 @@ namespace monotag::cli {
 namespace fs = std::filesystem;
 namespace {
 
-std::string MapName(int map) { return "map_" + std::to_string(map); }
-
 struct TrackedRun {
   std::optional<Camera> camera;
   std::unique_ptr<MonocularTracker> tracker;
@@ -94,6 +92,7 @@ nlohmann::json MarkerMapJson(const Atlas& atlas) {
   nlohmann::json json = {{"schema", "monotag.marker_map/1"}, {"maps", nlohmann::json::array()}};
   for (size_t m = 0; m < atlas.maps().size(); ++m) {
     const Map& map = *atlas.maps()[m];
+    if (map.empty()) continue;  // merged into another map
     nlohmann::json markers = nlohmann::json::array();
     for (const auto& [id, marker] : map.markers()) {
       int observations = 0;
@@ -162,8 +161,11 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
   WriteFileAtomically(out + "/frames.jsonl", frames_jsonl);
   fs::create_directories(out + "/maps");
   nlohmann::json maps = nlohmann::json::array();
+  int live_maps = 0;
   for (size_t m = 0; m < num_maps; ++m) {
     const Map& map = *atlas.maps()[m];
+    if (map.empty()) continue;  // merged into another map (map_merge event)
+    ++live_maps;
     const bool published = map.metric() || publish_arbitrary;
     // Maps never aligned to metric are exported on their own, never in one frame with others.
     if (published) WriteTumTrajectory(out + "/maps/" + MapName(static_cast<int>(m)) + ".tum", trajectories[m]);
@@ -198,7 +200,7 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
                             {"metric_recovered_later", recovered_later},
                             {"invalid_reasons", invalid_reasons},
                             {"maps", maps},
-                            {"num_maps", num_maps},
+                            {"num_maps", live_maps},
                             {"events", event_counts}};
   if (setup) {
     const int64_t after = run.first_admitted_frame < 0 ? 0 : static_cast<int64_t>(n) - run.first_admitted_frame;
@@ -230,7 +232,7 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
             ? "the camera never moved enough for a monocular initialisation (no parallax)"
             : "the monocular initialisation never succeeded";
   WriteFileAtomically(out + "/summary.json", Dump(summary));
-  Log()->info("run: {} of {} frames valid, {} map(s)", valid, tracker.frames().size(), num_maps);
+  Log()->info("run: {} of {} frames valid, {} map(s)", valid, tracker.frames().size(), live_maps);
 }
 
 }  // namespace

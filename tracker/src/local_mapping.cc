@@ -21,6 +21,16 @@ double Chi2(const Camera& camera, const Rigid3d& camera_from_world, const Eigen:
   return (*pixel - k.pixel).squaredNorm() / (sigma * sigma);
 }
 
+// Median depth of the map points a keyframe sees (0 if it sees none).
+double MedianSceneDepth(const Map& map, const KeyFrame& keyframe) {
+  std::vector<double> depths;
+  for (const MapPointId p : keyframe.point_of_keypoint)
+    if (p.valid() && map.HasMapPoint(p)) depths.push_back((keyframe.camera_from_world * map.map_point(p).position_world).z());
+  if (depths.empty()) return 0.0;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  return depths[depths.size() / 2];
+}
+
 }  // namespace
 
 int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, const std::vector<KeyFrameId>& neighbours,
@@ -47,6 +57,10 @@ int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, co
     }
     const Rigid3d b_from_a = b.camera_from_world * a.camera_from_world.Inverse();
     if (b_from_a.translation.norm() < 1e-9) continue;
+    // A baseline that is short against the scene depth only lets points through whose
+    // parallax is mostly matching error, and those are too close: a scale collapse.
+    const double depth = MedianSceneDepth(*map, b);
+    if (depth > 0 && b_from_a.translation.norm() < options.min_baseline_depth_ratio * depth) continue;
     const std::vector<DescriptorMatch> matches =
         MatchEpipolar(descriptors_a, bearings_a, descriptors_b, bearings_b, b_from_a);
     const Rigid3d world_from_a = a.camera_from_world.Inverse();

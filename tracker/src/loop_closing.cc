@@ -52,6 +52,152 @@ Rigid3d RigidOf(const Sim3d& camera_from_world) {
 
 }  // namespace
 
+LoopResult VerifyPlace(const Camera& camera, const Map& current_map, KeyFrameId keyframe, const Map& candidate_map,
+                       KeyFrameId candidate, bool estimate_scale, const LoopOptions& options) {
+  LoopResult result;
+  result.keyframe = keyframe;
+  result.loop_keyframe = candidate;
+  const KeyFrame& current = current_map.keyframe(keyframe);
+  const KeyFrame& loop = candidate_map.keyframe(candidate);
+  std::vector<OrbDescriptor> descriptors;
+  for (const KeyPointObservation& k : current.keypoints) descriptors.push_back(k.descriptor);
+  std::vector<int> current_keypoints, loop_keypoints;
+  std::vector<OrbDescriptor> current_descriptors, loop_descriptors;
+  for (size_t i = 0; i < current.keypoints.size(); ++i)
+    if (current.point_of_keypoint[i].valid()) {
+      current_keypoints.push_back(static_cast<int>(i));
+      current_descriptors.push_back(current.keypoints[i].descriptor);
+    }
+  for (size_t i = 0; i < loop.keypoints.size(); ++i)
+    if (loop.point_of_keypoint[i].valid()) {
+      loop_keypoints.push_back(static_cast<int>(i));
+      loop_descriptors.push_back(loop.keypoints[i].descriptor);
+    }
+  const std::vector<DescriptorMatch> matches = MatchBruteForce(current_descriptors, loop_descriptors);
+  result.matches = static_cast<int>(matches.size());
+  if (result.matches < options.min_matches) {
+    result.reason = "few_matches";
+    return result;
+  }
+  std::vector<PointPair> pairs;
+  for (const DescriptorMatch& m : matches) {
+    const KeyPointObservation& kc = current.keypoints[current_keypoints[m.first]];
+    const KeyPointObservation& kl = loop.keypoints[loop_keypoints[m.second]];
+    const MapPointId pc = current.point_of_keypoint[current_keypoints[m.first]];
+    const MapPointId pl = loop.point_of_keypoint[loop_keypoints[m.second]];
+    pairs.push_back({pc, pl, current.camera_from_world * current_map.map_point(pc).position_world,
+                     loop.camera_from_world * candidate_map.map_point(pl).position_world, kc.pixel, kl.pixel,
+                     Sigma2(kc.octave), Sigma2(kl.octave)});
+  }
+  // Seeded RANSAC over minimal 3-point similarities (rigid between metric maps).
+  std::mt19937 rng(static_cast<uint32_t>(keyframe.value() * 7919 + candidate.value()));
+  Sim3d best;
+  int best_inliers = 0;
+  std::vector<bool> inlier;
+  for (int iteration = 0; iteration < options.ransac_iterations; ++iteration) {
+    int a = static_cast<int>(rng() % pairs.size()), b = static_cast<int>(rng() % pairs.size()),
+        c = static_cast<int>(rng() % pairs.size());
+    if (a == b || b == c || a == c) continue;
+    const auto model = AlignUmeyama({pairs[a].in_loop, pairs[b].in_loop, pairs[c].in_loop},
+                                    {pairs[a].in_current, pairs[b].in_current, pairs[c].in_current}, estimate_scale);
+    if (!model) continue;
+    const int count = CountInliers(camera, *model, pairs, &inlier);
+    if (count > best_inliers) best_inliers = count, best = *model;
+  }
+  result.inliers = best_inliers;
+  if (best_inliers < options.min_inliers) {
+    result.reason = "few_inliers";
+    return result;
+  }
+  // Refit on every inlier, then count again.
+  CountInliers(camera, best, pairs, &inlier);
+  std::vector<Eigen::Vector3d> source, target;
+  for (size_t i = 0; i < pairs.size(); ++i)
+    if (inlier[i]) source.push_back(pairs[i].in_loop), target.push_back(pairs[i].in_current);
+  if (const auto refined = AlignUmeyama(source, target, estimate_scale)) {
+    std::vector<bool> refined_inlier;
+    if (CountInliers(camera, *refined, pairs, &refined_inlier) >= best_inliers) best = *refined, inlier = refined_inlier;
+  }
+  result.inliers = static_cast<int>(std::count(inlier.begin(), inlier.end(), true));
+  if (result.inliers < options.min_inliers) {
+    result.reason = "few_inliers";
+    return result;
+  }
+  // Guided check: the loop keyframe's neighbourhood projected into the current keyframe
+  // from its corrected pose must find its keypoints.
+  const Rigid3d corrected = RigidOf(best * Sim3d(loop.camera_from_world));
+  std::set<MapPointId> neighbourhood;
+  std::vector<KeyFrameId> loop_side = {candidate};
+  for (const KeyFrameId k : candidate_map.CovisibleKeyFrames(candidate)) loop_side.push_back(k);
+  for (const KeyFrameId k : loop_side)
+    for (const MapPointId p : candidate_map.keyframe(k).point_of_keypoint)
+      if (p.valid()) neighbourhood.insert(p);
+  std::vector<ProjectedPoint> projected;
+  std::vector<MapPointId> projected_ids;
+  for (const MapPointId p : neighbourhood) {
+    const MapPoint& point = candidate_map.map_point(p);
+    const Eigen::Vector3d in_camera = corrected * point.position_world;
+    if (in_camera.z() <= 0) continue;
+    const auto pixel = camera.Project(in_camera);
+    if (!pixel || !camera.IsInImage(*pixel)) continue;
+    const auto& [first_keyframe, first_index] = *point.observations.begin();
+    projected.push_back({*pixel, candidate_map.keyframe(first_keyframe).keypoints[first_index].octave, point.descriptor});
+    projected_ids.push_back(p);
+  }
+  std::vector<OrbKeypoint> keypoints;
+  for (const KeyPointObservation& k : current.keypoints) {
+    OrbKeypoint kp;
+    kp.pixel = k.pixel;
+    kp.octave = k.octave;
+    kp.angle_rad = k.angle_rad;
+    kp.scale = static_cast<float>(std::pow(1.2, k.octave));
+    keypoints.push_back(kp);
+  }
+  ProjectionMatchOptions projection;
+  projection.octave_tolerance = 2;
+  const std::vector<DescriptorMatch> guided = MatchByProjection(keypoints, descriptors, projected, projection);
+  result.projection_matches = static_cast<int>(guided.size());
+  if (result.projection_matches < options.min_projection_matches) {
+    result.reason = "few_projection_matches";
+    return result;
+  }
+  result.accepted = true;
+  result.reason = "ok";
+  result.current_from_loop = best;
+  for (size_t i = 0; i < pairs.size(); ++i)
+    if (inlier[i]) result.fused.push_back({pairs[i].current, pairs[i].loop});
+  for (const DescriptorMatch& m : guided) result.projected.push_back({m.second, projected_ids[m.first]});
+  return result;
+}
+
+std::vector<std::pair<KeyFrameId, int>> PlaceCandidates(const Map& map, KeyFrameId keyframe,
+                                                        const KeyFrameIndex& own_index,
+                                                        const KeyFrameIndex& candidate_index,
+                                                        const std::set<KeyFrameId>& excluded,
+                                                        const LoopOptions& options) {
+  const KeyFrame& current = map.keyframe(keyframe);
+  std::vector<OrbDescriptor> descriptors;
+  for (const KeyPointObservation& k : current.keypoints) descriptors.push_back(k.descriptor);
+  // As in ORB-SLAM, a candidate must look at least as similar as the least similar keyframe
+  // the current one shares a good number of points with.
+  const std::map<KeyFrameId, double> own_scores = own_index.Scores(descriptors);
+  const std::map<KeyFrameId, double> scores =
+      &own_index == &candidate_index ? own_scores : candidate_index.Scores(descriptors);
+  double threshold = std::numeric_limits<double>::infinity();
+  for (const auto& [other, weight] : current.covisibility) {
+    if (weight < options.place_reference_weight) continue;
+    const auto it = own_scores.find(other);
+    threshold = std::min(threshold, it == own_scores.end() ? 0.0 : it->second);
+  }
+  std::vector<std::pair<KeyFrameId, int>> candidates;
+  for (const auto& [k, score] : scores)
+    if (!excluded.count(k) && score >= options.place_score_ratio * threshold)
+      candidates.push_back({k, static_cast<int>(std::lround(score))});
+  std::stable_sort(candidates.begin(), candidates.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+  if (static_cast<int>(candidates.size()) > options.max_candidates) candidates.resize(options.max_candidates);
+  return candidates;
+}
+
 LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe, const KeyFrameIndex& index,
                       const LoopOptions& options) {
   LoopResult result;
@@ -62,147 +208,14 @@ LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe,
   for (const auto& [other, weight] : current.covisibility) excluded.insert(other);
   for (const auto& [id, kf] : map.keyframes())
     if (id.value() + options.min_keyframe_gap > keyframe.value()) excluded.insert(id);
-  std::vector<OrbDescriptor> descriptors;
-  for (const KeyPointObservation& k : current.keypoints) descriptors.push_back(k.descriptor);
-  // As in ORB-SLAM, a candidate must look at least as similar as the least similar keyframe
-  // the current one shares a good number of points with.
-  const std::map<KeyFrameId, double> scores = index.Scores(descriptors);
-  double threshold = std::numeric_limits<double>::infinity();
-  for (const auto& [other, weight] : current.covisibility) {
-    if (weight < options.place_reference_weight) continue;
-    const auto it = scores.find(other);
-    threshold = std::min(threshold, it == scores.end() ? 0.0 : it->second);
-  }
-  std::vector<std::pair<KeyFrameId, int>> candidates;
-  for (const auto& [k, score] : scores)
-    if (!excluded.count(k) && score >= options.place_score_ratio * threshold)
-      candidates.push_back({k, static_cast<int>(std::lround(score))});
-  std::stable_sort(candidates.begin(), candidates.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
-  if (static_cast<int>(candidates.size()) > options.max_candidates) candidates.resize(options.max_candidates);
   bool first = true;
-  auto reject = [&](const std::string& reason) {
-    if (first) result.reason = reason;  // the best-voted candidate's reason is reported
+  for (const auto& [candidate, votes] : PlaceCandidates(map, keyframe, index, index, excluded, options)) {
+    LoopResult verified = VerifyPlace(camera, map, keyframe, map, candidate, !map.metric(), options);
+    verified.votes = votes;
+    // The best-voted candidate's evidence is reported unless a later one is accepted.
+    if (verified.accepted) return verified;
+    if (first) result = verified;
     first = false;
-  };
-  for (const auto& [candidate, votes] : candidates) {
-    if (first) result.votes = votes, result.loop_keyframe = candidate;
-    const KeyFrame& loop = map.keyframe(candidate);
-    std::vector<int> current_keypoints, loop_keypoints;
-    std::vector<OrbDescriptor> current_descriptors, loop_descriptors;
-    for (size_t i = 0; i < current.keypoints.size(); ++i)
-      if (current.point_of_keypoint[i].valid()) {
-        current_keypoints.push_back(static_cast<int>(i));
-        current_descriptors.push_back(current.keypoints[i].descriptor);
-      }
-    for (size_t i = 0; i < loop.keypoints.size(); ++i)
-      if (loop.point_of_keypoint[i].valid()) {
-        loop_keypoints.push_back(static_cast<int>(i));
-        loop_descriptors.push_back(loop.keypoints[i].descriptor);
-      }
-    const std::vector<DescriptorMatch> matches = MatchBruteForce(current_descriptors, loop_descriptors);
-    if (first) result.matches = static_cast<int>(matches.size());
-    if (static_cast<int>(matches.size()) < options.min_matches) {
-      reject("few_matches");
-      continue;
-    }
-    std::vector<PointPair> pairs;
-    for (const DescriptorMatch& m : matches) {
-      const KeyPointObservation& kc = current.keypoints[current_keypoints[m.first]];
-      const KeyPointObservation& kl = loop.keypoints[loop_keypoints[m.second]];
-      const MapPointId pc = current.point_of_keypoint[current_keypoints[m.first]];
-      const MapPointId pl = loop.point_of_keypoint[loop_keypoints[m.second]];
-      pairs.push_back({pc, pl, current.camera_from_world * map.map_point(pc).position_world,
-                       loop.camera_from_world * map.map_point(pl).position_world, kc.pixel, kl.pixel,
-                       Sigma2(kc.octave), Sigma2(kl.octave)});
-    }
-    // Seeded RANSAC over minimal 3-point similarities (rigid once the map is metric).
-    const bool estimate_scale = !map.metric();
-    std::mt19937 rng(static_cast<uint32_t>(keyframe.value() * 7919 + candidate.value()));
-    Sim3d best;
-    int best_inliers = 0;
-    std::vector<bool> inlier;
-    for (int iteration = 0; iteration < options.ransac_iterations; ++iteration) {
-      int a = static_cast<int>(rng() % pairs.size()), b = static_cast<int>(rng() % pairs.size()),
-          c = static_cast<int>(rng() % pairs.size());
-      if (a == b || b == c || a == c) continue;
-      const auto model = AlignUmeyama({pairs[a].in_loop, pairs[b].in_loop, pairs[c].in_loop},
-                                      {pairs[a].in_current, pairs[b].in_current, pairs[c].in_current}, estimate_scale);
-      if (!model) continue;
-      const int count = CountInliers(camera, *model, pairs, &inlier);
-      if (count > best_inliers) best_inliers = count, best = *model;
-    }
-    if (best_inliers < options.min_inliers) {
-      if (first) result.inliers = best_inliers;
-      reject("few_inliers");
-      continue;
-    }
-    // Refit on every inlier, then count again.
-    CountInliers(camera, best, pairs, &inlier);
-    std::vector<Eigen::Vector3d> source, target;
-    for (size_t i = 0; i < pairs.size(); ++i)
-      if (inlier[i]) source.push_back(pairs[i].in_loop), target.push_back(pairs[i].in_current);
-    if (const auto refined = AlignUmeyama(source, target, estimate_scale)) {
-      std::vector<bool> refined_inlier;
-      if (CountInliers(camera, *refined, pairs, &refined_inlier) >= best_inliers) best = *refined, inlier = refined_inlier;
-    }
-    const int inliers = static_cast<int>(std::count(inlier.begin(), inlier.end(), true));
-    if (first) result.inliers = inliers;
-    if (inliers < options.min_inliers) {
-      reject("few_inliers");
-      continue;
-    }
-    // Guided check: the loop keyframe's neighbourhood projected into the current keyframe
-    // from its corrected pose must find its keypoints.
-    const Rigid3d corrected = RigidOf(best * Sim3d(loop.camera_from_world));
-    std::set<MapPointId> neighbourhood;
-    std::vector<KeyFrameId> loop_side = {candidate};
-    for (const KeyFrameId k : map.CovisibleKeyFrames(candidate)) loop_side.push_back(k);
-    for (const KeyFrameId k : loop_side)
-      for (const MapPointId p : map.keyframe(k).point_of_keypoint)
-        if (p.valid()) neighbourhood.insert(p);
-    std::vector<ProjectedPoint> projected;
-    std::vector<MapPointId> projected_ids;
-    for (const MapPointId p : neighbourhood) {
-      const MapPoint& point = map.map_point(p);
-      const Eigen::Vector3d in_camera = corrected * point.position_world;
-      if (in_camera.z() <= 0) continue;
-      const auto pixel = camera.Project(in_camera);
-      if (!pixel || !camera.IsInImage(*pixel)) continue;
-      const auto& [first_keyframe, first_index] = *point.observations.begin();
-      projected.push_back({*pixel, map.keyframe(first_keyframe).keypoints[first_index].octave, point.descriptor});
-      projected_ids.push_back(p);
-    }
-    std::vector<OrbKeypoint> keypoints;
-    for (const KeyPointObservation& k : current.keypoints) {
-      OrbKeypoint kp;
-      kp.pixel = k.pixel;
-      kp.octave = k.octave;
-      kp.angle_rad = k.angle_rad;
-      kp.scale = static_cast<float>(std::pow(1.2, k.octave));
-      keypoints.push_back(kp);
-    }
-    ProjectionMatchOptions projection;
-    projection.octave_tolerance = 2;
-    const std::vector<DescriptorMatch> guided = MatchByProjection(keypoints, descriptors, projected, projection);
-    if (first) result.projection_matches = static_cast<int>(guided.size());
-    if (static_cast<int>(guided.size()) < options.min_projection_matches) {
-      reject("few_projection_matches");
-      continue;
-    }
-    result = LoopResult();
-    result.accepted = true;
-    result.reason = "ok";
-    result.keyframe = keyframe;
-    result.loop_keyframe = candidate;
-    result.votes = votes;
-    result.matches = static_cast<int>(matches.size());
-    result.inliers = inliers;
-    result.projection_matches = static_cast<int>(guided.size());
-    result.current_from_loop = best;
-    for (size_t i = 0; i < pairs.size(); ++i)
-      if (inlier[i]) result.fused.push_back({pairs[i].current, pairs[i].loop});
-    for (const DescriptorMatch& m : guided) result.projected.push_back({m.second, projected_ids[m.first]});
-    return result;
   }
   return result;
 }

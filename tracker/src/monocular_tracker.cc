@@ -7,6 +7,7 @@
 #include <set>
 
 #include "monotag/frontend/orb_matcher.h"
+#include "monotag/tracker/map_merging.h"
 
 namespace monotag {
 
@@ -429,6 +430,69 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
   reference_keyframe_ = keyframe;
   reference_tracked_ = tracked.inliers;
   frames_since_keyframe_ = 0;
+  if (options_.merge_maps) {
+    StageTimer timer(&timings_.loop_closure_s);
+    TryMapMerge(keyframe, current);
+  }
+}
+
+void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PendingFrame& current) {
+  Map& map = *atlas_.maps()[current_map_];
+  const int current_index = current_map_;
+  for (int other_index = static_cast<int>(atlas_.maps().size()) - 1; other_index >= 0; --other_index) {
+    Map& other = *atlas_.maps()[other_index];
+    if (other_index == current_index || other.empty() || !place_index_.count(other_index)) continue;
+    const auto candidates = PlaceCandidates(map, keyframe, place_index_.at(current_index),
+                                            place_index_.at(other_index), {}, options_.loop);
+    for (const auto& [candidate, votes] : candidates) {
+      const bool rigid = map.metric() && other.metric();
+      const LoopResult place = VerifyPlace(camera_, map, keyframe, other, candidate, !rigid, options_.loop);
+      const std::string evidence = "keyframe " + std::to_string(keyframe.value()) + " with " +
+                                   MapName(other_index) + " keyframe " + std::to_string(candidate.value()) + ": " +
+                                   std::to_string(votes) + " score, " + std::to_string(place.matches) + " matches, " +
+                                   std::to_string(place.inliers) + " inliers, " +
+                                   std::to_string(place.projection_matches) + " projected";
+      if (!place.accepted) {
+        // Only candidates that reached the geometric check are worth a record.
+        if (place.matches >= options_.loop.min_matches)
+          events_.push_back({"merge_rejected", current.frame, current.timestamp_ns, current_index,
+                             evidence + "; " + place.reason});
+        continue;
+      }
+      const double disagreement =
+          CommonAnchorDisagreement(map, other, CurrentWorldFromOtherWorld(map, keyframe, other, place));
+      if (disagreement > options_.merge_max_anchor_disagreement_m) {
+        events_.push_back({"merge_rejected", current.frame, current.timestamp_ns, current_index,
+                           evidence + "; a common anchor disagrees by " + std::to_string(disagreement) + " m"});
+        continue;
+      }
+      const bool current_survives = CurrentMapSurvives(map, current_index, other, other_index);
+      const MapMergeResult merge = MergeMaps(&map, keyframe, &other, place, current_survives);
+      const int survivor = current_survives ? current_index : other_index;
+      const int absorbed = current_survives ? other_index : current_index;
+      Map& merged = *atlas_.maps()[survivor];
+      GlobalBundleAdjustment(camera_, &merged, options_.local_bundle);
+      // The absorbed map's keyframes are found again under their new ids.
+      KeyFrameIndex& index = place_index_.at(survivor);
+      for (const auto& [old_id, new_id] : merge.ids.keyframes) {
+        std::vector<OrbDescriptor> descriptors;
+        for (const KeyPointObservation& k : merged.keyframe(new_id).keypoints) descriptors.push_back(k.descriptor);
+        index.Add(new_id, descriptors);
+      }
+      place_index_.erase(absorbed);
+      for (TrackedFrame& f : frames_)
+        if (f.map == absorbed) f.map = survivor;
+      current_map_ = survivor;
+      reference_keyframe_ = merge.current_keyframe;
+      last_pose_ = merged.keyframe(merge.current_keyframe).camera_from_world;
+      if (!current_survives) velocity_.translation *= merge.scale;
+      events_.push_back({"map_merge", current.frame, current.timestamp_ns, survivor,
+                         MapName(absorbed) + " into " + MapName(survivor) + " (" + evidence + "), scale " +
+                             std::to_string(merge.scale) + ", " + std::to_string(merge.fused) + " points fused, " +
+                             std::to_string(merge.ids.keyframes.size()) + " keyframes moved"});
+      return;
+    }
+  }
 }
 
 bool MonocularTracker::SeedStructure(Map* map, const PendingFrame& current, const Rigid3d& camera_from_world) {

@@ -181,7 +181,11 @@ Scene TwoStations(uint32_t seed) {
       Waypoint(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
       Waypoint(9.5, eye_b, b),
       Waypoint(11.5, eye_b + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
-      Waypoint(13.0, eye_b + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
+      // The head turns back through north (at most about 100 deg/s), so the look-at target
+      // never passes close to the eye.
+      Waypoint(12.2, eye_b + Eigen::Vector3d(0.0, 0.0, 0.08), eye_b + Eigen::Vector3d(1.4, 1.4, -0.2)),
+      Waypoint(12.9, eye_b + Eigen::Vector3d(-0.12, -0.12, 0.18), eye_b + Eigen::Vector3d(-0.5, 2.0, 0.0)),
+      Waypoint(13.6, eye_b + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
       Waypoint(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
       Waypoint(18.0, eye_a + Eigen::Vector3d(0.1, 0, 0), a),
       Waypoint(20.0, eye_a + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),

@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <string>
 #include <vector>
 
 #include "monotag/core/descriptor.h"
@@ -116,6 +117,16 @@ class Map {
   // its scale: how an arbitrary-scale map becomes metric in one step.
   void ApplySimilarity(const Sim3d& new_from_old);
 
+  struct AbsorbedIds {
+    std::map<KeyFrameId, KeyFrameId> keyframes;  // other's id -> id here
+    std::map<MapPointId, MapPointId> points;
+  };
+  // Moves everything of `other` (already expressed in this map's world) into this map under
+  // fresh ids, and leaves `other` empty: an Atlas merge. Markers known here keep this map's
+  // estimate; the other's root keyframe hangs under `attach_to` in the spanning tree.
+  AbsorbedIds Absorb(Map* other, KeyFrameId attach_to);
+  bool empty() const { return keyframes_.empty(); }
+
   // Frames anchored on `reference` after its camera units changed by `factor` (a Sim(3)
   // correction): their relative translations scale with it.
   void ScaleFrameAnchors(KeyFrameId reference, double factor);
@@ -147,6 +158,9 @@ class Map {
 };
 
 // Several maps: a persistent loss starts a new one; merges come with the Atlas issue.
+// The name a map has in outputs and events: "map_<index in the Atlas>".
+std::string MapName(int index);
+
 class Atlas {
  public:
   Map& CreateMap();

@@ -13,6 +13,7 @@ namespace monotag {
 
 struct TriangulationOptions {
   double min_parallax_deg = 1.0;
+  double min_baseline_depth_ratio = 0.01;  // keyframe pairs closer than this skip
   double max_reprojection_chi2 = 5.991;
   double scale_factor = 1.2;
 };

@@ -7,6 +7,7 @@
 // moved onto the loop, duplicates are fused, and the essential graph (spanning tree, strong
 // covisibility, loop edges) distributes the rest. The caller follows with a global BA.
 
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -41,6 +42,21 @@ struct LoopResult {
   std::vector<std::pair<MapPointId, MapPointId>> fused;  // current's point -> loop's point
   std::vector<std::pair<int, MapPointId>> projected;     // current keypoint -> loop-side point
 };
+
+// Geometric verification of a place match between `keyframe` of `current_map` and
+// `candidate` of `candidate_map` (the same map for a loop, another one for a merge):
+// descriptor matches of their map points, the seeded RANSAC, the guided projection check.
+LoopResult VerifyPlace(const Camera& camera, const Map& current_map, KeyFrameId keyframe, const Map& candidate_map,
+                       KeyFrameId candidate, bool estimate_scale, const LoopOptions& options);
+
+// The best-scoring keyframes of `candidate_index` (not in `excluded`) that look at least as
+// similar to `keyframe` as its least similar well-covisible keyframe does in `own_index`;
+// with their rounded scores, best first.
+std::vector<std::pair<KeyFrameId, int>> PlaceCandidates(const Map& map, KeyFrameId keyframe,
+                                                        const KeyFrameIndex& own_index,
+                                                        const KeyFrameIndex& candidate_index,
+                                                        const std::set<KeyFrameId>& excluded,
+                                                        const LoopOptions& options);
 
 LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe, const KeyFrameIndex& index,
                       const LoopOptions& options);

@@ -37,6 +37,8 @@ struct MonocularTrackerOptions {
   double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
   int triangulation_neighbours = 6;
   int max_lost_frames = 15;         // then the next initialisation starts a new map
+  bool merge_maps = true;           // a map seen again from another one merges into it
+  double merge_max_anchor_disagreement_m = 0.05;  // between anchors registered in both
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
   int min_relocalization_inliers = 30;
   int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
@@ -119,6 +121,9 @@ class MonocularTracker {
   // Place recognition and loop closure after a new keyframe (events loop_rejected,
   // loop_accepted); a closed loop is followed by a global bundle adjustment.
   void TryLoopClosure(Map* map, KeyFrameId keyframe, const PendingFrame& current);
+  // Another map seen again from the new keyframe: the two merge (map_merging.h) and
+  // tracking goes on in the survivor.
+  void TryMapMerge(KeyFrameId keyframe, const PendingFrame& current);
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
   std::vector<MapPointId> LocalPoints(const Map& map) const;
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
