@@ -65,3 +65,42 @@ TEST(LocalMapping, TriangulatesOntoTheTrueSurfacesAndRefines) {
 
 }  // namespace
 }  // namespace monotag
+
+namespace monotag {
+namespace {
+
+// Recent points must prove themselves; old ones are left alone whatever their record.
+TEST(LocalMapping, CullingRemovesRecentPointsThatAreNotFoundAgain) {
+  Map map{MapId(0)};
+  std::vector<KeyFrameId> kfs;
+  for (int i = 0; i < 6; ++i) {
+    KeyFrame kf;
+    kf.frame = FrameId(i);
+    kf.keypoints.resize(10);
+    kfs.push_back(map.AddKeyFrame(kf));
+  }
+  auto add_point = [&](int reference, std::vector<int> observers, int visible, int found) {
+    const MapPointId p = map.AddMapPoint(Eigen::Vector3d(0, 0, 1), {}, kfs[reference]);
+    for (const int k : observers) map.AddObservation(kfs[k], static_cast<int>(map.map_points().size()) - 1, p);
+    map.mutable_map_point(p).times_visible = visible;
+    map.mutable_map_point(p).times_found = found;
+    return p;
+  };
+  const MapPointId unconfirmed = add_point(3, {3, 4}, 4, 4);       // two views, two keyframes later
+  const MapPointId confirmed = add_point(3, {3, 4, 5}, 4, 4);      // seen again by keyframe 5
+  const MapPointId rarely_found = add_point(4, {4, 5}, 12, 2);     // predicted often, rarely matched
+  const MapPointId young = add_point(4, {4, 5}, 2, 2);             // one keyframe old: still on trial
+  const MapPointId old = add_point(0, {0, 1}, 20, 1);              // beyond the recent window
+  for (const KeyFrameId k : kfs) map.UpdateConnections(k);
+  EXPECT_EQ(CullRecentMapPoints(&map, kfs[5]), 2);
+  EXPECT_FALSE(map.HasMapPoint(unconfirmed));
+  EXPECT_FALSE(map.HasMapPoint(rarely_found));
+  EXPECT_TRUE(map.HasMapPoint(confirmed));
+  EXPECT_TRUE(map.HasMapPoint(young));
+  EXPECT_TRUE(map.HasMapPoint(old));
+  EXPECT_FALSE(map.keyframe(kfs[3]).point_of_keypoint[0].valid());
+  EXPECT_EQ(map.keyframe(kfs[4]).covisibility.count(kfs[3]), 1u);  // still through `confirmed`
+}
+
+}  // namespace
+}  // namespace monotag

@@ -45,6 +45,7 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
     projected.push_back({*pixel, octave, point.descriptor});
     projected_ids.push_back(id);
   }
+  result.visible = projected_ids;
   ProjectionMatchOptions match_options;
   match_options.radius_px = options.search_radius_px;
   match_options.scale_factor = options.scale_factor;

@@ -99,6 +99,27 @@ int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, co
   return created;
 }
 
+int CullRecentMapPoints(Map* map, KeyFrameId newest, const PointCullingOptions& options) {
+  std::vector<MapPointId> doomed;
+  for (const auto& [id, point] : map->map_points()) {
+    if (!point.reference.valid()) continue;
+    const int64_t age = static_cast<int64_t>(newest.value()) - static_cast<int64_t>(point.reference.value());
+    if (age < 0 || age > options.recent_keyframes) continue;
+    const bool rarely_found =
+        point.times_visible > 0 && point.times_found < options.min_found_ratio * point.times_visible;
+    const bool unconfirmed =
+        age >= options.settle_keyframes && static_cast<int>(point.observations.size()) < options.min_observations;
+    if (rarely_found || unconfirmed) doomed.push_back(id);
+  }
+  std::set<KeyFrameId> touched;
+  for (const MapPointId p : doomed) {
+    for (const auto& [k, index] : map->map_point(p).observations) touched.insert(k);
+    map->EraseMapPoint(p);
+  }
+  for (const KeyFrameId k : touched) map->UpdateConnections(k);
+  return static_cast<int>(doomed.size());
+}
+
 namespace {
 
 // Bundle adjustment of the `local` keyframes (free, except the gauge) with every point they

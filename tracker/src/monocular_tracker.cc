@@ -346,6 +346,11 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
     }
     return;
   }
+  // How often each point is found where it is predicted: the culling's evidence.
+  for (const MapPointId p : tracked.visible)
+    if (map.HasMapPoint(p)) ++map.mutable_map_point(p).times_visible;
+  for (const auto& [index, p] : tracked.inlier_matches)
+    if (map.HasMapPoint(p)) ++map.mutable_map_point(p).times_found;
   lost_frames_ = 0;
   velocity_ = tracked.camera_from_world * last_pose_.Inverse();
   last_pose_ = tracked.camera_from_world;
@@ -407,6 +412,11 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
       if (std::find(neighbours.begin(), neighbours.end(), it->first) == neighbours.end()) neighbours.push_back(it->first);
     }
   }
+  int culled = 0;
+  if (options_.cull_points) {
+    StageTimer timer(&timings_.triangulation_s);
+    culled = CullRecentMapPoints(map, keyframe, options_.point_culling);
+  }
   int created = 0;
   if (triangulate) {
     StageTimer timer(&timings_.triangulation_s);
@@ -417,7 +427,8 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
     LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
   }
   events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
-                     std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points"});
+                     std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points, " +
+                         std::to_string(culled) + " culled"});
   {
     StageTimer timer(&timings_.metric_s);
     UpdateMetricState(map, current);

@@ -29,6 +29,7 @@ struct FrameTrackingResult {
   int matches = 0;
   int inliers = 0;
   std::vector<std::pair<int, MapPointId>> inlier_matches;  // keypoint index -> map point
+  std::vector<MapPointId> visible;  // candidates that projected into the image
 };
 
 // A frame's features as the keypoints of a keyframe.

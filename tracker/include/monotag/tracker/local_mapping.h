@@ -24,6 +24,21 @@ struct TriangulationOptions {
 int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, const std::vector<KeyFrameId>& neighbours,
                          const TriangulationOptions& options = {});
 
+struct PointCullingOptions {
+  double min_found_ratio = 0.25;  // matched / predicted in view
+  int min_observations = 3;       // keyframes, once `settle_keyframes` have followed its creation
+  int settle_keyframes = 2;
+  int recent_keyframes = 3;       // older points have proven themselves and are kept
+};
+
+// Points are born from two views, where a match along the epipolar line passes every test
+// with a wrong depth, mostly too near (the parallax gate lets the near errors through):
+// they must be found again. As in ORB-SLAM, a point created within the last
+// `recent_keyframes` keyframes goes when it is matched in too few of the frames that
+// predicted it, or when it is still seen by fewer than `min_observations` keyframes after
+// `settle_keyframes` more. Returns the number of points erased.
+int CullRecentMapPoints(Map* map, KeyFrameId newest, const PointCullingOptions& options = {});
+
 struct LocalBundleOptions {
   PointBundleOptions bundle;
   MarkerBundleOptions markers;    // corner sigma and Huber (metric maps)

@@ -37,6 +37,8 @@ struct MonocularTrackerOptions {
   double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
   int triangulation_neighbours = 6;
   int max_lost_frames = 15;         // then the next initialisation starts a new map
+  bool cull_points = true;          // CullRecentMapPoints at every keyframe
+  PointCullingOptions point_culling;
   bool merge_maps = true;           // a map seen again from another one merges into it
   double merge_max_anchor_disagreement_m = 0.05;  // between anchors registered in both
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
