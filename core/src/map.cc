@@ -122,11 +122,12 @@ void Map::EraseKeyFrame(KeyFrameId keyframe) {
     KeyFrameId new_parent = parent;
     for (const KeyFrameId candidate : CovisibleKeyFrames(child)) {
       // A child may not adopt one of its own descendants.
+      // The walk up may pass the erased keyframe (a sibling's subtree): go on to its parent.
       KeyFrameId walk = candidate;
       bool descendant = false;
-      while (walk.valid()) {
-        if (walk == child) descendant = true;
-        walk = keyframe_at(walk).parent;
+      while (walk.valid() && !descendant) {
+        descendant = walk == child;
+        walk = walk == keyframe ? parent : keyframe_at(walk).parent;
       }
       if (!descendant) {
         new_parent = candidate;

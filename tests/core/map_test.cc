@@ -132,6 +132,47 @@ TEST(Map, AbsorbingAMapKeepsEveryReferenceAndPose) {
   EXPECT_THROW(here.map.Absorb(&here.map, here.kfs[0]), RunError);
 }
 
+// Erasing a keyframe with two children: re-parenting one may look at a keyframe in the other
+// child's subtree, whose way up passes the erased keyframe.
+TEST(Map, ErasingAKeyFrameWithSeveralSubtrees) {
+  Map map{MapId(0)};
+  std::vector<KeyFrameId> k;
+  for (int i = 0; i < 5; ++i) k.push_back(map.AddKeyFrame(MakeKeyFrame(i, 0.1 * i, 20)));
+  std::vector<int> next_keypoint(5, 0);
+  auto share = [&](int a, int b, int count) {
+    for (int n = 0; n < count; ++n) {
+      const MapPointId point = map.AddMapPoint(Eigen::Vector3d(n, 0, 5), {}, k[a]);
+      map.AddObservation(k[a], next_keypoint[a]++, point);
+      map.AddObservation(k[b], next_keypoint[b]++, point);
+    }
+  };
+  share(0, 1, 5);
+  share(1, 2, 5);
+  share(1, 3, 5);
+  share(3, 4, 3);
+  share(2, 4, 8);  // keyframe 2 is closest to 4, which hangs under 3
+  for (const KeyFrameId kf : k) map.UpdateConnections(kf);
+  auto set_parent = [&](int child, int parent) {
+    KeyFrame& c = map.mutable_keyframe(k[child]);
+    if (c.parent.valid()) map.mutable_keyframe(c.parent).children.erase(k[child]);
+    c.parent = k[parent];
+    map.mutable_keyframe(k[parent]).children.insert(k[child]);
+  };
+  set_parent(1, 0);
+  set_parent(2, 1);
+  set_parent(3, 1);
+  set_parent(4, 3);
+  map.EraseKeyFrame(k[1]);
+  for (const int i : {2, 3, 4}) EXPECT_TRUE(map.keyframe(k[i]).parent.valid()) << i;
+  // Every keyframe still reaches the root.
+  for (const int i : {2, 3, 4}) {
+    KeyFrameId walk = k[i];
+    int steps = 0;
+    while (map.keyframe(walk).parent.valid() && steps < 10) walk = map.keyframe(walk).parent, ++steps;
+    EXPECT_EQ(walk, k[0]) << i;
+  }
+}
+
 TEST(Atlas, MapsGetTheirOwnIds) {
   Atlas atlas;
   EXPECT_EQ(atlas.current(), nullptr);

@@ -104,3 +104,46 @@ TEST(LocalMapping, CullingRemovesRecentPointsThatAreNotFoundAgain) {
 
 }  // namespace
 }  // namespace monotag
+
+namespace monotag {
+namespace {
+
+// Five keyframes that all see the same points: the middle ones are redundant, unless one
+// holds the only other sightings of a marker.
+TEST(LocalMapping, RedundantKeyFramesGoUnlessTheyCarryMarkerEvidence) {
+  for (const bool marker_in_two : {false, true}) {
+    Map map{MapId(0)};
+    std::vector<KeyFrameId> kfs;
+    for (int i = 0; i < 5; ++i) {
+      KeyFrame kf;
+      kf.frame = FrameId(10 * i);
+      kf.keypoints.resize(20);
+      if (marker_in_two && i == 2) kf.markers.push_back(KeyFrameMarker{7});
+      kfs.push_back(map.AddKeyFrame(kf));
+      map.SetFrameAnchor(FrameId(10 * i + 1), {kfs.back(), Rigid3d()});
+    }
+    for (int p = 0; p < 20; ++p) {
+      const MapPointId point = map.AddMapPoint(Eigen::Vector3d(p, 0, 5), {}, kfs[0]);
+      for (const KeyFrameId k : kfs) map.AddObservation(k, p, point);
+    }
+    for (const KeyFrameId k : kfs) map.UpdateConnections(k);
+    std::vector<KeyFrameId> seen;
+    const int erased = CullRedundantKeyFrames(&map, kfs[4], {kfs[3]}, {},
+                                              [&](const KeyFrame& victim) { seen.push_back(victim.id); });
+    if (marker_in_two) {
+      EXPECT_EQ(erased, 1);
+      EXPECT_EQ(seen, std::vector<KeyFrameId>{kfs[1]});
+      EXPECT_TRUE(map.HasKeyFrame(kfs[2]));
+    } else {
+      EXPECT_EQ(erased, 2);
+      EXPECT_EQ(seen, (std::vector<KeyFrameId>{kfs[1], kfs[2]}));
+    }
+    EXPECT_TRUE(map.HasKeyFrame(kfs[0]) && map.HasKeyFrame(kfs[3]) && map.HasKeyFrame(kfs[4]));
+    // Frames anchored on an erased keyframe keep a pose.
+    EXPECT_TRUE(map.FrameCameraFromWorld(FrameId(11)).has_value());
+    EXPECT_EQ(map.map_point(map.keyframe(kfs[4]).point_of_keypoint[0]).observations.size(), marker_in_two ? 4u : 3u);
+  }
+}
+
+}  // namespace
+}  // namespace monotag

@@ -74,6 +74,7 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"final_bundle_iterations", t.final_bundle_iterations},
           {"loop_closure", t.loop.enabled},
           {"cull_points", t.cull_points},
+          {"cull_keyframes", t.cull_keyframes},
           {"merge_maps", t.merge_maps},
           {"merge_max_anchor_disagreement_m", t.merge_max_anchor_disagreement_m},
           {"loop_min_inliers", t.loop.min_inliers}};
@@ -94,6 +95,7 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("final_bundle_iterations", &t->final_bundle_iterations);
   f.Get("loop_closure", &t->loop.enabled);
   f.Get("cull_points", &t->cull_points);
+  f.Get("cull_keyframes", &t->cull_keyframes);
   f.Get("merge_maps", &t->merge_maps);
   f.Get("merge_max_anchor_disagreement_m", &t->merge_max_anchor_disagreement_m);
   f.Get("loop_min_inliers", &t->loop.min_inliers);

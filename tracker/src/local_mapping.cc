@@ -120,6 +120,50 @@ int CullRecentMapPoints(Map* map, KeyFrameId newest, const PointCullingOptions& 
   return static_cast<int>(doomed.size());
 }
 
+int CullRedundantKeyFrames(Map* map, KeyFrameId newest, const std::set<KeyFrameId>& keep,
+                           const KeyFrameCullingOptions& options,
+                           const std::function<void(const KeyFrame&)>& before_erase) {
+  const KeyFrameId root = map->keyframes().begin()->first;
+  int erased = 0;
+  for (const KeyFrameId k : map->CovisibleKeyFrames(newest)) {
+    if (k == root || k == newest || keep.count(k) || !map->HasKeyFrame(k)) continue;
+    const KeyFrame& kf = map->keyframe(k);
+    if (!kf.loop_edges.empty() || !kf.parent.valid()) continue;  // its frames need a parent to move to
+    int points = 0, redundant = 0;
+    for (size_t i = 0; i < kf.point_of_keypoint.size(); ++i) {
+      const MapPointId p = kf.point_of_keypoint[i];
+      if (!p.valid()) continue;
+      ++points;
+      int observers = 0;
+      for (const auto& [other, index] : map->map_point(p).observations)
+        if (other != k && map->keyframe(other).keypoints[index].octave <= kf.keypoints[i].octave + 1) ++observers;
+      redundant += observers >= options.observers;
+    }
+    if (points == 0 || redundant <= options.redundancy * points) continue;
+    bool markers_elsewhere = true;
+    for (const KeyFrameMarker& marker : kf.markers) {
+      int observers = 0;
+      for (const auto& [other_id, other] : map->keyframes())
+        if (other_id != k)
+          observers += std::any_of(other.markers.begin(), other.markers.end(),
+                                   [&](const KeyFrameMarker& o) { return o.id == marker.id; });
+      markers_elsewhere = markers_elsewhere && observers >= options.observers;
+    }
+    if (!markers_elsewhere) continue;
+    before_erase(kf);
+    const std::vector<KeyFrameId> neighbours = map->CovisibleKeyFrames(k);
+    std::vector<MapPointId> seen;
+    for (const MapPointId p : kf.point_of_keypoint)
+      if (p.valid()) seen.push_back(p);
+    map->EraseKeyFrame(k);
+    for (const MapPointId p : seen)
+      if (map->HasMapPoint(p) && map->map_point(p).observations.size() < 2) map->EraseMapPoint(p);
+    for (const KeyFrameId n : neighbours) map->UpdateConnections(n);
+    ++erased;
+  }
+  return erased;
+}
+
 namespace {
 
 // Bundle adjustment of the `local` keyframes (free, except the gauge) with every point they

@@ -426,9 +426,22 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
     StageTimer timer(&timings_.local_bundle_s);
     LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
   }
+  int culled_keyframes = 0;
+  if (options_.cull_keyframes) {
+    StageTimer timer(&timings_.local_bundle_s);
+    KeyFrameIndex& index = place_index_.at(current_map_);
+    culled_keyframes = CullRedundantKeyFrames(map, keyframe, {reference_keyframe_}, options_.keyframe_culling,
+                                              [&](const KeyFrame& victim) {
+                                                std::vector<OrbDescriptor> descriptors;
+                                                for (const KeyPointObservation& k : victim.keypoints)
+                                                  descriptors.push_back(k.descriptor);
+                                                index.Remove(victim.id, descriptors);
+                                              });
+  }
   events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
                      std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points, " +
-                         std::to_string(culled) + " culled"});
+                         std::to_string(culled) + " points culled, " + std::to_string(culled_keyframes) +
+                         " redundant keyframes culled"});
   {
     StageTimer timer(&timings_.metric_s);
     UpdateMetricState(map, current);

@@ -33,6 +33,18 @@ void KeyFrameIndex::Add(KeyFrameId keyframe, const std::vector<OrbDescriptor>& d
   ++keyframes_;
 }
 
+void KeyFrameIndex::Remove(KeyFrameId keyframe, const std::vector<OrbDescriptor>& descriptors) {
+  for (size_t t = 0; t < tables_.size(); ++t)
+    for (const OrbDescriptor& d : descriptors) {
+      const auto it = tables_[t].find(Key(static_cast<int>(t), d));
+      if (it == tables_[t].end()) continue;
+      std::vector<KeyFrameId>& bucket = it->second;
+      bucket.erase(std::remove(bucket.begin(), bucket.end(), keyframe), bucket.end());
+      if (bucket.empty()) tables_[t].erase(it);
+    }
+  if (keyframes_ > 0) --keyframes_;
+}
+
 std::map<KeyFrameId, double> KeyFrameIndex::Scores(const std::vector<OrbDescriptor>& descriptors) const {
   // Inverse document frequency: a key most keyframes share says nothing about the place.
   std::map<KeyFrameId, double> score;

@@ -4,6 +4,9 @@
 // the local bundle adjustment (the new keyframe and its covisible keyframes free, keyframes
 // that only observe the local points fixed). Both write the map: they belong to the tracker.
 
+#include <functional>
+#include <set>
+
 #include "monotag/backend/marker_bundle_adjustment.h"
 #include "monotag/backend/point_bundle_adjustment.h"
 #include "monotag/core/camera.h"
@@ -38,6 +41,21 @@ struct PointCullingOptions {
 // predicted it, or when it is still seen by fewer than `min_observations` keyframes after
 // `settle_keyframes` more. Returns the number of points erased.
 int CullRecentMapPoints(Map* map, KeyFrameId newest, const PointCullingOptions& options = {});
+
+struct KeyFrameCullingOptions {
+  double redundancy = 0.9;  // fraction of its points seen elsewhere
+  int observers = 3;        // other keyframes, at the same or a finer scale
+};
+
+// Keyframes that add nothing: as in ORB-SLAM, a covisible keyframe of `newest` whose points
+// are (to `redundancy`) each seen by `observers` other keyframes at the same or a finer
+// octave; in addition every marker it observes must be observed by `observers` other
+// keyframes (marker observations are the metric evidence). The map's root, `newest`, the
+// keyframes in `keep` and loop keyframes stay. `before_erase` sees each victim first (the
+// caller's indices); returns how many were erased.
+int CullRedundantKeyFrames(Map* map, KeyFrameId newest, const std::set<KeyFrameId>& keep,
+                           const KeyFrameCullingOptions& options,
+                           const std::function<void(const KeyFrame&)>& before_erase);
 
 struct LocalBundleOptions {
   PointBundleOptions bundle;

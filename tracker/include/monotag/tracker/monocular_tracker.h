@@ -39,6 +39,8 @@ struct MonocularTrackerOptions {
   int max_lost_frames = 15;         // then the next initialisation starts a new map
   bool cull_points = true;          // CullRecentMapPoints at every keyframe
   PointCullingOptions point_culling;
+  bool cull_keyframes = true;       // CullRedundantKeyFrames after every local BA
+  KeyFrameCullingOptions keyframe_culling;
   bool merge_maps = true;           // a map seen again from another one merges into it
   double merge_max_anchor_disagreement_m = 0.05;  // between anchors registered in both
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss

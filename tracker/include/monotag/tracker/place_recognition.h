@@ -31,6 +31,8 @@ class KeyFrameIndex {
  public:
   explicit KeyFrameIndex(const PlaceRecognitionOptions& options = {});
   void Add(KeyFrameId keyframe, const std::vector<OrbDescriptor>& descriptors);
+  // Forgets a keyframe (culled); `descriptors` are the ones it was added with.
+  void Remove(KeyFrameId keyframe, const std::vector<OrbDescriptor>& descriptors);
   // The similarity score of every indexed keyframe sharing a key with `descriptors`.
   std::map<KeyFrameId, double> Scores(const std::vector<OrbDescriptor>& descriptors) const;
   size_t size() const { return keyframes_; }
