@@ -31,6 +31,36 @@ double MedianSceneDepth(const Map& map, const KeyFrame& keyframe) {
   return depths[depths.size() / 2];
 }
 
+// ORB-SLAM's rotation consistency: the keypoint angle changes of true matches agree, so
+// only matches in the three fullest histogram bins (each at least a tenth of the fullest)
+// are kept.
+std::vector<DescriptorMatch> RotationConsistent(const std::vector<DescriptorMatch>& matches,
+                                                const std::vector<float>& angles_a, const std::vector<float>& angles_b,
+                                                int bins) {
+  constexpr double kTwoPi = 6.283185307179586;
+  std::vector<std::vector<int>> histogram(bins);
+  for (size_t i = 0; i < matches.size(); ++i) {
+    double change = angles_b[matches[i].second] - angles_a[matches[i].first];
+    change -= kTwoPi * std::floor(change / kTwoPi);
+    histogram[std::min(bins - 1, static_cast<int>(change / kTwoPi * bins))].push_back(static_cast<int>(i));
+  }
+  std::vector<int> order(bins);
+  for (int b = 0; b < bins; ++b) order[b] = b;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int x, int y) { return histogram[x].size() > histogram[y].size(); });
+  const size_t fullest = histogram[order[0]].size();
+  std::vector<int> kept;
+  for (int rank = 0; rank < 3 && rank < bins; ++rank) {
+    const std::vector<int>& bin = histogram[order[rank]];
+    if (bin.empty() || bin.size() < 0.1 * fullest) break;
+    kept.insert(kept.end(), bin.begin(), bin.end());
+  }
+  std::sort(kept.begin(), kept.end());
+  std::vector<DescriptorMatch> out;
+  for (const int i : kept) out.push_back(matches[i]);
+  return out;
+}
+
 }  // namespace
 
 int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, const std::vector<KeyFrameId>& neighbours,
@@ -43,17 +73,20 @@ int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, co
     std::vector<int> free_a, free_b;
     std::vector<OrbDescriptor> descriptors_a, descriptors_b;
     std::vector<Eigen::Vector3d> bearings_a, bearings_b;
+    std::vector<float> angles_a, angles_b;
     for (int i = 0; i < static_cast<int>(a.keypoints.size()); ++i) {
       if (a.point_of_keypoint[i].valid()) continue;
       free_a.push_back(i);
       descriptors_a.push_back(a.keypoints[i].descriptor);
       bearings_a.push_back(a.keypoints[i].bearing);
+      angles_a.push_back(a.keypoints[i].angle_rad);
     }
     for (int i = 0; i < static_cast<int>(b.keypoints.size()); ++i) {
       if (b.point_of_keypoint[i].valid()) continue;
       free_b.push_back(i);
       descriptors_b.push_back(b.keypoints[i].descriptor);
       bearings_b.push_back(b.keypoints[i].bearing);
+      angles_b.push_back(b.keypoints[i].angle_rad);
     }
     const Rigid3d b_from_a = b.camera_from_world * a.camera_from_world.Inverse();
     if (b_from_a.translation.norm() < 1e-9) continue;
@@ -61,8 +94,9 @@ int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, co
     // parallax is mostly matching error, and those are too close: a scale collapse.
     const double depth = MedianSceneDepth(*map, b);
     if (depth > 0 && b_from_a.translation.norm() < options.min_baseline_depth_ratio * depth) continue;
-    const std::vector<DescriptorMatch> matches =
-        MatchEpipolar(descriptors_a, bearings_a, descriptors_b, bearings_b, b_from_a);
+    const std::vector<DescriptorMatch> matches = RotationConsistent(
+        MatchEpipolar(descriptors_a, bearings_a, descriptors_b, bearings_b, b_from_a, options.matching), angles_a,
+        angles_b, options.orientation_bins);
     const Rigid3d world_from_a = a.camera_from_world.Inverse();
     const Eigen::Vector3d centre_b_in_a = b_from_a.Inverse().translation;
     // Collect first, then write: the references above stay valid while matching.
@@ -80,6 +114,12 @@ int TriangulateNewPoints(const Camera& camera, Map* map, KeyFrameId keyframe, co
       const Eigen::Vector3d point_a = 0.5 * (s(0) * d1 + centre_b_in_a + s(1) * d2);
       const double parallax = std::acos(std::clamp(d1.dot(d2), -1.0, 1.0)) * kRadToDeg;
       if (parallax < options.min_parallax_deg) continue;
+      // The two distances must agree with the two octaves (the point's size in each view).
+      const double distance_ratio = (point_a - centre_b_in_a).norm() / point_a.norm();
+      const double octave_ratio = std::pow(options.scale_factor, ka.octave - kb.octave);
+      if (distance_ratio * options.max_scale_inconsistency < octave_ratio ||
+          distance_ratio > octave_ratio * options.max_scale_inconsistency)
+        continue;
       const Eigen::Vector3d world = world_from_a * point_a;
       if (Chi2(camera, a.camera_from_world, world, ka, options.scale_factor) > options.max_reprojection_chi2 ||
           Chi2(camera, b.camera_from_world, world, kb, options.scale_factor) > options.max_reprojection_chi2)

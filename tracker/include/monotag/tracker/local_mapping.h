@@ -11,10 +11,16 @@
 #include "monotag/backend/point_bundle_adjustment.h"
 #include "monotag/core/camera.h"
 #include "monotag/core/map.h"
+#include "monotag/frontend/orb_matcher.h"
 
 namespace monotag {
 
 struct TriangulationOptions {
+  // ORB-SLAM's strict ratio for new points: along an epipolar line in a repetitive texture a
+  // looser ratio admits wrong matches, which become points at wrong depths.
+  EpipolarMatchOptions matching{0.004, 50, 0.6};
+  double max_scale_inconsistency = 1.8;  // distance ratio of the two views against their octaves
+  int orientation_bins = 30;             // matches outside the three main rotation bins go
   double min_parallax_deg = 1.0;
   double min_baseline_depth_ratio = 0.01;  // keyframe pairs closer than this skip
   double max_reprojection_chi2 = 5.991;
