@@ -18,7 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(Scenarios, AllBuiltInsAreValidAndRoundTripThroughJson) {
-  for (const std::string& name : {"desk_loop", "two_stations", "wrist_static", "wrist_dynamic", "low_texture", "no_markers"}) {
+  for (const std::string& name : ScenarioNames()) {
     const Scene scene = MakeScenario(name, 5);
     EXPECT_NO_THROW(ValidateScene(scene)) << name;
     const nlohmann::json json = SceneToJson(scene);
@@ -43,6 +43,21 @@ TEST(Scenarios, UnknownKeysAndBadValuesAreNamed) {
   json = SceneToJson(MakeScenario("desk_loop", 1));
   json["markers"][1]["id"] = json["markers"][0]["id"];
   EXPECT_THROW(SceneFromJson(json), ConfigError);
+}
+
+// Head-like motion (DESIGN.md §7): no built-in path spins faster than a head turns.
+TEST(Scenarios, CamerasTurnAtMostAtAHumanHeadRate) {
+  for (const std::string& name : ScenarioNames()) {
+    const Scene scene = MakeScenario(name, 1);
+    const Renderer renderer(scene, 1);
+    double fastest_deg_s = 0.0;
+    for (int frame = 1; frame < scene.frames; ++frame) {
+      const double angle = renderer.Truth(frame - 1).world_from_camera.rotation.angularDistance(
+          renderer.Truth(frame).world_from_camera.rotation);
+      fastest_deg_s = std::max(fastest_deg_s, angle * 180.0 / 3.14159265358979323846 * scene.fps);
+    }
+    EXPECT_LT(fastest_deg_s, 200.0) << name;
+  }
 }
 
 TEST(Scenarios, TwoStationsAreNeverCoVisible) {

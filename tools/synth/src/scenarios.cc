@@ -194,6 +194,34 @@ Scene TwoStations(uint32_t seed) {
   return scene;
 }
 
+// two_stations' room and stations, but the walk from A to B looks straight ahead at the far
+// east wall, the only textured surface of the room: forward motion towards a wall 3-6 m
+// away has little parallax, so the visual scale drifts on the way and is corrected
+// (re-anchored) at B. Ends at B.
+Scene TwoStationsLowParallax(uint32_t seed) {
+  Scene scene = TwoStations(seed);
+  scene.name = "two_stations_low_parallax";
+  for (SurfaceSpec& surface : scene.surfaces)
+    if (surface.name == "ceiling" || surface.name.rfind("wall_", 0) == 0)
+      if (surface.name != "wall_east" && surface.name != "wall_north") surface.texture.type = "flat";
+  const Eigen::Vector3d a(0.0, 2.0, 0.75), b(6.8, 0.0, 0.75);
+  const Eigen::Vector3d eye_a = a + Eigen::Vector3d(0.0, -0.5, 0.45);
+  const Eigen::Vector3d eye_b = b + Eigen::Vector3d(-0.5, 0.0, 0.45);
+  const Eigen::Vector3d up(0, 0, 0.35);
+  scene.camera_path = {
+      Waypoint(0.0, eye_a + Eigen::Vector3d(-0.1, 0, 0), a),
+      Waypoint(2.0, eye_a + Eigen::Vector3d(0.12, 0.05, 0.02), a + Eigen::Vector3d(0.05, 0, 0)),
+      Waypoint(3.5, eye_a + up * 0.5, a + Eigen::Vector3d(1.0, -0.3, 0.5)),
+      Waypoint(5.5, Eigen::Vector3d(1.2, 1.1, 1.5), Eigen::Vector3d(7.5, 0.9, 1.4)),
+      Waypoint(8.0, Eigen::Vector3d(4.4, 0.6, 1.5), Eigen::Vector3d(7.5, 0.5, 1.3)),
+      Waypoint(10.0, eye_b, b),
+      Waypoint(12.0, eye_b + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
+      Waypoint(13.0, eye_b + Eigen::Vector3d(-0.05, -0.08, 0.03), b + Eigen::Vector3d(0, -0.05, 0)),
+  };
+  scene.frames = 390;
+  return scene;
+}
+
 // A walk around a room, looking outwards at the walls, back to where it started: the end
 // sees the start again only after a full turn, a loop that tracking alone cannot close.
 Scene RoomLoop(uint32_t seed) {
@@ -303,6 +331,7 @@ const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
       {"wrist_static", WristStatic},   {"wrist_dynamic", WristDynamic},
       {"low_texture", LowTexture},     {"no_markers", NoMarkers},
       {"marker_sizes", MarkerSizes},   {"room_loop", RoomLoop},
+      {"two_stations_low_parallax", TwoStationsLowParallax},
   };
   return registry;
 }
