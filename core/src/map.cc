@@ -236,6 +236,13 @@ Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
   return ids;
 }
 
+std::vector<OrbDescriptor> KeyPointDescriptors(const KeyFrame& keyframe) {
+  std::vector<OrbDescriptor> descriptors;
+  descriptors.reserve(keyframe.keypoints.size());
+  for (const KeyPointObservation& k : keyframe.keypoints) descriptors.push_back(k.descriptor);
+  return descriptors;
+}
+
 std::string MapName(int index) { return "map_" + std::to_string(index); }
 
 Map& Atlas::CreateMap() {

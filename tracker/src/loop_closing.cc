@@ -59,8 +59,7 @@ LoopResult VerifyPlace(const Camera& camera, const Map& current_map, KeyFrameId 
   result.loop_keyframe = candidate;
   const KeyFrame& current = current_map.keyframe(keyframe);
   const KeyFrame& loop = candidate_map.keyframe(candidate);
-  std::vector<OrbDescriptor> descriptors;
-  for (const KeyPointObservation& k : current.keypoints) descriptors.push_back(k.descriptor);
+  const std::vector<OrbDescriptor> descriptors = KeyPointDescriptors(current);
   std::vector<int> current_keypoints, loop_keypoints;
   std::vector<OrbDescriptor> current_descriptors, loop_descriptors;
   for (size_t i = 0; i < current.keypoints.size(); ++i)
@@ -176,8 +175,7 @@ std::vector<std::pair<KeyFrameId, int>> PlaceCandidates(const Map& map, KeyFrame
                                                         const std::set<KeyFrameId>& excluded,
                                                         const LoopOptions& options) {
   const KeyFrame& current = map.keyframe(keyframe);
-  std::vector<OrbDescriptor> descriptors;
-  for (const KeyPointObservation& k : current.keypoints) descriptors.push_back(k.descriptor);
+  const std::vector<OrbDescriptor> descriptors = KeyPointDescriptors(current);
   // As in ORB-SLAM, a candidate must look at least as similar as the least similar keyframe
   // the current one shares a good number of points with.
   const std::map<KeyFrameId, double> own_scores = own_index.Scores(descriptors);

@@ -432,10 +432,7 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
     KeyFrameIndex& index = place_index_.at(current_map_);
     culled_keyframes = CullRedundantKeyFrames(map, keyframe, {reference_keyframe_}, options_.keyframe_culling,
                                               [&](const KeyFrame& victim) {
-                                                std::vector<OrbDescriptor> descriptors;
-                                                for (const KeyPointObservation& k : victim.keypoints)
-                                                  descriptors.push_back(k.descriptor);
-                                                index.Remove(victim.id, descriptors);
+                                                index.Remove(victim.id, KeyPointDescriptors(victim));
                                               });
   }
   events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
@@ -498,11 +495,7 @@ void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PendingFrame& curr
       GlobalBundleAdjustment(camera_, &merged, options_.local_bundle);
       // The absorbed map's keyframes are found again under their new ids.
       KeyFrameIndex& index = place_index_.at(survivor);
-      for (const auto& [old_id, new_id] : merge.ids.keyframes) {
-        std::vector<OrbDescriptor> descriptors;
-        for (const KeyPointObservation& k : merged.keyframe(new_id).keypoints) descriptors.push_back(k.descriptor);
-        index.Add(new_id, descriptors);
-      }
+      for (const auto& [old_id, new_id] : merge.ids.keyframes) index.Add(new_id, KeyPointDescriptors(merged.keyframe(new_id)));
       place_index_.erase(absorbed);
       for (TrackedFrame& f : frames_)
         if (f.map == absorbed) f.map = survivor;
@@ -522,8 +515,7 @@ void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PendingFrame& curr
 bool MonocularTracker::SeedStructure(Map* map, const PendingFrame& current, const Rigid3d& camera_from_world) {
   const KeyFrameId reference = reference_keyframe_;
   const Rigid3d reference_from_world = map->keyframe(reference).camera_from_world;
-  std::vector<OrbDescriptor> descriptors;
-  for (const KeyPointObservation& k : map->keyframe(reference).keypoints) descriptors.push_back(k.descriptor);
+  const std::vector<OrbDescriptor> descriptors = KeyPointDescriptors(map->keyframe(reference));
   const auto matches = MatchBruteForce(descriptors, current.features.descriptors);
   if (static_cast<int>(matches.size()) < options_.min_initialization_matches) return false;
   std::vector<Eigen::Vector2d> first, second;

@@ -158,66 +158,72 @@ Scene NoMarkers(uint32_t seed) {
   return scene;
 }
 
-// Two workstations never seen together: A on the north wall, B on the east wall 6 m away.
+// two_stations' layout: desk A on the north wall (the camera looks north at it), desk B on
+// the east wall (looked at eastwards), never seen together; the eyes in front of them.
+const Eigen::Vector3d kDeskA(0.0, 2.0, 0.75), kDeskB(6.8, 0.0, 0.75);
+const Eigen::Vector3d kEyeA = kDeskA + Eigen::Vector3d(0.0, -0.5, 0.45);
+const Eigen::Vector3d kEyeB = kDeskB + Eigen::Vector3d(-0.5, 0.0, 0.45);
+
+// The first 3.5 s: at desk A, a look over it, rising towards the room.
+std::vector<CameraWaypoint> StationAOpening() {
+  const Eigen::Vector3d up(0, 0, 0.35);
+  return {Waypoint(0.0, kEyeA + Eigen::Vector3d(-0.1, 0, 0), kDeskA),
+          Waypoint(2.0, kEyeA + Eigen::Vector3d(0.12, 0.05, 0.02), kDeskA + Eigen::Vector3d(0.05, 0, 0)),
+          Waypoint(3.5, kEyeA + up * 0.5, kDeskA + Eigen::Vector3d(1.0, -0.3, 0.5))};
+}
+
+// Two workstations never seen together, 7 m apart: A, the walk to B, B, back to A.
 Scene TwoStations(uint32_t seed) {
   Scene scene = EmptyScene("two_stations", seed);
   AddRoom(&scene, -2.0, 7.5, -2.0, 2.6, 2.7, "blocks");
-  const Eigen::Vector3d a(0.0, 2.0, 0.75);   // desk A, facing south (camera looks north)
-  const Eigen::Vector3d b(6.8, 0.0, 0.75);   // desk B, facing west (camera looks east)
+  const Eigen::Vector3d a = kDeskA, b = kDeskB;
   AddDesk(&scene, "desk_a", a, 0.0, 21, "blocks");
   AddDesk(&scene, "desk_b", b, -90.0, 31, "blocks");
   AddDeskMarker(&scene, 0, a + Eigen::Vector3d(-0.14, -0.08, 0.0), 8.0);
   AddDeskMarker(&scene, 1, a + Eigen::Vector3d(0.15, 0.02, 0.0), -15.0);
   AddDeskMarker(&scene, 2, b + Eigen::Vector3d(-0.08, 0.14, 0.0), 80.0);
   AddDeskMarker(&scene, 3, b + Eigen::Vector3d(0.02, -0.15, 0.0), 100.0);
-  const Eigen::Vector3d eye_a = a + Eigen::Vector3d(0.0, -0.5, 0.45);
-  const Eigen::Vector3d eye_b = b + Eigen::Vector3d(-0.5, 0.0, 0.45);
-  const Eigen::Vector3d up(0, 0, 1.55 - 0.75 - 0.45);
-  scene.camera_path = {
-      Waypoint(0.0, eye_a + Eigen::Vector3d(-0.1, 0, 0), a),
-      Waypoint(2.0, eye_a + Eigen::Vector3d(0.12, 0.05, 0.02), a + Eigen::Vector3d(0.05, 0, 0)),
-      Waypoint(3.5, eye_a + up * 0.5, a + Eigen::Vector3d(1.0, -0.3, 0.5)),
-      Waypoint(5.0, Eigen::Vector3d(1.5, 0.8, 1.55), Eigen::Vector3d(5.0, 0.3, 1.3)),
-      Waypoint(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
-      Waypoint(9.5, eye_b, b),
-      Waypoint(11.5, eye_b + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
-      // The head turns back through north (at most about 100 deg/s), so the look-at target
-      // never passes close to the eye.
-      Waypoint(12.2, eye_b + Eigen::Vector3d(0.0, 0.0, 0.08), eye_b + Eigen::Vector3d(1.4, 1.4, -0.2)),
-      Waypoint(12.9, eye_b + Eigen::Vector3d(-0.12, -0.12, 0.18), eye_b + Eigen::Vector3d(-0.5, 2.0, 0.0)),
-      Waypoint(13.6, eye_b + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
-      Waypoint(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
-      Waypoint(18.0, eye_a + Eigen::Vector3d(0.1, 0, 0), a),
-      Waypoint(20.0, eye_a + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),
-  };
+  scene.camera_path = StationAOpening();
+  scene.camera_path.insert(
+      scene.camera_path.end(),
+      {
+          Waypoint(5.0, Eigen::Vector3d(1.5, 0.8, 1.55), Eigen::Vector3d(5.0, 0.3, 1.3)),
+          Waypoint(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
+          Waypoint(9.5, kEyeB, b),
+          Waypoint(11.5, kEyeB + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
+          // The head turns back through north (at most about 170 deg/s), so the look-at
+          // target never passes close to the eye.
+          Waypoint(12.2, kEyeB + Eigen::Vector3d(0.0, 0.0, 0.08), kEyeB + Eigen::Vector3d(1.4, 1.4, -0.2)),
+          Waypoint(12.9, kEyeB + Eigen::Vector3d(-0.12, -0.12, 0.18), kEyeB + Eigen::Vector3d(-0.5, 2.0, 0.0)),
+          Waypoint(13.6, kEyeB + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
+          Waypoint(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
+          Waypoint(18.0, kEyeA + Eigen::Vector3d(0.1, 0, 0), a),
+          Waypoint(20.0, kEyeA + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),
+      });
   scene.frames = 600;
   return scene;
 }
 
 // two_stations' room and stations, but the walk from A to B looks straight ahead at the far
-// east wall, the only textured surface of the room: forward motion towards a wall 3-6 m
-// away has little parallax, so the visual scale drifts on the way and is corrected
-// (re-anchored) at B. Ends at B.
+// east wall, and the ceiling and the south and west walls are flat: forward motion towards
+// a wall 3-7 m away has little parallax, the case where the visual scale may drift on the
+// way and re-anchoring at B must correct it. Ends at B.
 Scene TwoStationsLowParallax(uint32_t seed) {
   Scene scene = TwoStations(seed);
   scene.name = "two_stations_low_parallax";
   for (SurfaceSpec& surface : scene.surfaces)
-    if (surface.name == "ceiling" || surface.name.rfind("wall_", 0) == 0)
-      if (surface.name != "wall_east" && surface.name != "wall_north") surface.texture.type = "flat";
-  const Eigen::Vector3d a(0.0, 2.0, 0.75), b(6.8, 0.0, 0.75);
-  const Eigen::Vector3d eye_a = a + Eigen::Vector3d(0.0, -0.5, 0.45);
-  const Eigen::Vector3d eye_b = b + Eigen::Vector3d(-0.5, 0.0, 0.45);
-  const Eigen::Vector3d up(0, 0, 0.35);
-  scene.camera_path = {
-      Waypoint(0.0, eye_a + Eigen::Vector3d(-0.1, 0, 0), a),
-      Waypoint(2.0, eye_a + Eigen::Vector3d(0.12, 0.05, 0.02), a + Eigen::Vector3d(0.05, 0, 0)),
-      Waypoint(3.5, eye_a + up * 0.5, a + Eigen::Vector3d(1.0, -0.3, 0.5)),
-      Waypoint(5.5, Eigen::Vector3d(1.2, 1.1, 1.5), Eigen::Vector3d(7.5, 0.9, 1.4)),
-      Waypoint(8.0, Eigen::Vector3d(4.4, 0.6, 1.5), Eigen::Vector3d(7.5, 0.5, 1.3)),
-      Waypoint(10.0, eye_b, b),
-      Waypoint(12.0, eye_b + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
-      Waypoint(13.0, eye_b + Eigen::Vector3d(-0.05, -0.08, 0.03), b + Eigen::Vector3d(0, -0.05, 0)),
-  };
+    if (surface.name == "ceiling" || surface.name == "wall_south" || surface.name == "wall_west")
+      surface.texture.type = "flat";
+  scene.camera_path = StationAOpening();
+  scene.camera_path.insert(
+      scene.camera_path.end(),
+      {
+          Waypoint(5.5, Eigen::Vector3d(1.2, 1.1, 1.5), Eigen::Vector3d(7.5, 0.9, 1.4)),
+          Waypoint(8.0, Eigen::Vector3d(4.4, 0.6, 1.5), Eigen::Vector3d(7.5, 0.5, 1.3)),
+          Waypoint(10.0, kEyeB, kDeskB),
+          Waypoint(12.0, kEyeB + Eigen::Vector3d(0.03, 0.12, 0.02), kDeskB + Eigen::Vector3d(0, 0.05, 0)),
+          Waypoint(13.0, kEyeB + Eigen::Vector3d(-0.05, -0.08, 0.03), kDeskB + Eigen::Vector3d(0, -0.05, 0)),
+      });
   scene.frames = 390;
   return scene;
 }

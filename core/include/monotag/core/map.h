@@ -74,6 +74,9 @@ struct KeyFrame {
   std::vector<KeyFrameMarker> markers;
 };
 
+// The descriptors of a keyframe's keypoints, in keypoint order.
+std::vector<OrbDescriptor> KeyPointDescriptors(const KeyFrame& keyframe);
+
 struct FrameAnchor {
   KeyFrameId reference;
   Rigid3d camera_from_reference;  // camera_from_world = camera_from_reference * reference's
