@@ -130,6 +130,43 @@ TEST(FullRun, AmbiguousSmallMarkerNeverMakesThePoseJump) {
 }
 
 // A map that never sees an anchor has no scale: nothing is published and the summary says why.
+// The transition-map rule (DESIGN.md §5): an ORB map started on the walk between the
+// stations sees station B's anchors but cannot become metric (the metricisation gate is set
+// out of reach); after 2 s of strong anchor evidence a marker-seeded metric map starts and
+// publishes metric poses, while the arbitrary map is kept (and not published).
+TEST(FullRun, AnchorsWithoutVisualScaleStartATransitionMap) {
+  const fs::path rec = Temp("transition_rec"), out = Temp("transition_out");
+  ASSERT_EQ(Monotag("synth --scenario two_stations --frames 350 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --frames 200:350 --out " + out.string() +
+                    " --force --set metric.scale_min_translation_m=100"),
+            0);
+  int transition_frame = -1, first_anchor_frame = -1;
+  for (const auto& e : ReadLines(out / "events.jsonl"))
+    if (e["type"] == "transition_map" && transition_frame < 0) transition_frame = e["frame"];
+  for (const auto& frame : ReadLines(out / "frames.jsonl"))
+    for (const auto& m : frame["markers"])
+      if (m["accepted"] && first_anchor_frame < 0) first_anchor_frame = frame["frame"];
+  std::printf("transition map at frame %d, first accepted anchor at frame %d\n", transition_frame, first_anchor_frame);
+  ASSERT_GE(transition_frame, 0);
+  ASSERT_GE(first_anchor_frame, 0);
+  EXPECT_GE(transition_frame - first_anchor_frame, 60);  // 2 s at 30 fps, not earlier
+  for (const auto& frame : ReadLines(out / "frames.jsonl")) {
+    const int f = frame["frame"];
+    if (f < transition_frame) EXPECT_FALSE(frame["camera"]["valid"]) << f;  // arbitrary scale: not published
+    if (f == transition_frame) {
+      EXPECT_TRUE(frame["camera"]["valid"]);
+      EXPECT_EQ(frame["camera"]["metric_state"], "metric");
+      EXPECT_EQ(frame["camera"]["map_id"], "map_1");
+    }
+  }
+  const eval::EvalReport report =
+      eval::Evaluate(eval::ReadEstimate(out.string()), ReadTumTrajectory((rec / "gt" / "camera.tum").string()), {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  EXPECT_EQ(report.maps[0].align, "se3");
+  EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
+  EXPECT_EQ(ReadJson(out / "summary.json")["num_maps"], 2);  // the arbitrary map is kept
+}
+
 TEST(FullRun, NoMarkersPublishesNothingAndSaysWhy) {
   const fs::path rec = Temp("nomarkers_rec"), out = Temp("nomarkers_out");
   ASSERT_EQ(Monotag("synth --scenario no_markers --frames 40 --out " + rec.string() + " --force"), 0);

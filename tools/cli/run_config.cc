@@ -132,7 +132,8 @@ nlohmann::json MetricJson(const MetricOptions& m) {
           {"min_map_points_for_orb", m.min_map_points_for_orb},
           {"reanchoring", m.reanchoring},
           {"reanchor_min_discrepancy", m.reanchor_min_discrepancy},
-          {"reanchor_min_sigmas", m.reanchor_min_sigmas}};
+          {"reanchor_min_sigmas", m.reanchor_min_sigmas},
+          {"transition_map_after_s", m.transition_map_after_s}};
 }
 
 void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
@@ -162,6 +163,7 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   f.Get("reanchoring", &m->reanchoring);
   f.Get("reanchor_min_discrepancy", &m->reanchor_min_discrepancy);
   f.Get("reanchor_min_sigmas", &m->reanchor_min_sigmas);
+  f.Get("transition_map_after_s", &m->transition_map_after_s);
   f.Finish();
   if (!(m->marker_sigma_px > 0) || !(m->marker_huber_px > 0) || !(m->max_marker_rms_px > 0))
     throw ConfigError("metric: marker_sigma_px, marker_huber_px and max_marker_rms_px must be positive");

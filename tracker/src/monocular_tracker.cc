@@ -80,6 +80,7 @@ void MonocularTracker::StartTracking(int map_index, KeyFrameId keyframe, int tra
   last_pose_ = pose;
   velocity_ = Rigid3d();
   init_reference_.reset();
+  anchor_evidence_since_.reset();
 }
 
 bool MonocularTracker::TryMarkerStart(const PendingFrame& current, TrackedFrame* record) {
@@ -302,9 +303,27 @@ void MonocularTracker::TrackWithMarkers(const Map& map, const PendingFrame& curr
   }
 }
 
+bool MonocularTracker::TransitionDue(const Map& map, const PendingFrame& current) {
+  if (!options_.metric.enabled || map.metric() || !StrongestSeed(current.markers, options_.metric)) {
+    anchor_evidence_since_.reset();
+    return false;
+  }
+  if (!anchor_evidence_since_) anchor_evidence_since_ = current.timestamp_ns;
+  return NsToSeconds(current.timestamp_ns - *anchor_evidence_since_) >= options_.metric.transition_map_after_s;
+}
+
 void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) {
   Map& map = *atlas_.maps()[current_map_];
   const int map_index = current_map_;
+  if (TransitionDue(map, current)) {
+    events_.push_back({"transition_map", current.frame, current.timestamp_ns, map_index,
+                       "anchors seen for " + std::to_string(options_.metric.transition_map_after_s) +
+                           " s without an observable visual scale: a marker-seeded map starts, " +
+                           MapName(map_index) + " is kept"});
+    tracking_ = false;
+    init_reference_.reset();
+    if (TryMarkerStart(current, record)) return;
+  }
   const std::vector<MapPointId> local_points = LocalPoints(map);
   // A marker-seeded map has no ORB structure yet: markers carry it until points exist.
   const bool seeded = map.metric() && static_cast<int>(local_points.size()) < options_.metric.min_map_points_for_orb;

@@ -52,6 +52,9 @@ struct MetricOptions {
   bool reanchoring = true;
   double reanchor_min_discrepancy = 0.03;
   double reanchor_min_sigmas = 3.0;
+  // Transition map: strong anchor evidence this long in an arbitrary-scale map that still
+  // cannot be metricised starts a separate marker-seeded map (the arbitrary one is kept).
+  double transition_map_after_s = 2.0;
 };
 
 // The static-marker evidence of one frame from admission: accepted markers at full weight,

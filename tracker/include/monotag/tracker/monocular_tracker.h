@@ -109,6 +109,9 @@ class MonocularTracker {
   bool TryMarkerStart(const PendingFrame& current, TrackedFrame* record);
   void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
   void Track(const PendingFrame& current, TrackedFrame* record);
+  // The transition-map rule (DESIGN.md §5): true when the current arbitrary-scale map has
+  // had strong anchor evidence for transition_map_after_s without becoming metric.
+  bool TransitionDue(const Map& map, const PendingFrame& current);
   // In a metric map: the registered anchors give the pose where ORB tracking failed (and
   // may bring the ORB structure back), and refine it jointly where ORB tracking worked.
   void TrackWithMarkers(const Map& map, const PendingFrame& current, const std::vector<MapPointId>& local_points,
@@ -152,6 +155,7 @@ class MonocularTracker {
   int frames_since_keyframe_ = 0;
   int lost_frames_ = 0;
   std::string last_metricisation_reason_;  // logged once per change
+  std::optional<TimestampNs> anchor_evidence_since_;  // continuous strong anchors, arbitrary map
   Rigid3d last_pose_, velocity_;
 };
 
