@@ -4,6 +4,7 @@
 // shared points must be fused so that the two parts become covisible.
 #include <gtest/gtest.h>
 
+#include "monotag/backend/marker_bundle_adjustment.h"
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
@@ -87,6 +88,61 @@ TEST(MapMerging, AnArbitraryMapJoinsTheMetricOneAtTheTruePoses) {
     EXPECT_LT(error, 0.01);
     EXPECT_LT(merged.rotation.angularDistance(truth.rotation), 0.01);
   }
+}
+
+// Two metric maps that both registered anchor 5: seen sharply in three keyframes over
+// 0.2 s of the current map, it joins them rigidly; the other map's cameras land where the
+// anchor says. Seen in two keyframes only, it is not enough.
+TEST(MapMerging, MetricMapsJoinThroughAWellSeenCommonAnchor) {
+  const Camera camera(CameraModelType::kPinhole, 640, 480, {500, 500, 319.5, 239.5});
+  const Rigid3d world_from_marker(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1.0));
+  const Rigid3d other_from_world(Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY())),
+                                 Eigen::Vector3d(2.0, -1.0, 0.5));
+  auto make_map = [&](int id, const Rigid3d& frame_from_world, int keyframes) {
+    auto map = std::make_unique<Map>(MapId(id));
+    map->SetMetric();
+    MarkerLandmark& marker = map->mutable_marker(5);
+    marker.id = 5;
+    marker.side_m = 0.05;
+    marker.registered = true;
+    marker.world_from_marker = frame_from_world * world_from_marker;
+    for (int k = 0; k < keyframes; ++k) {
+      KeyFrame kf;
+      kf.frame = FrameId(100 * id + k);
+      kf.timestamp_ns = 100000000LL * k;
+      // Cameras 5 cm apart looking at the marker from 1 m, in the map's own frame.
+      const Rigid3d camera_from_world(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.05 * k, 0, 0));
+      kf.camera_from_world = camera_from_world * frame_from_world.Inverse();
+      KeyFrameMarker o;
+      o.id = 5;
+      o.side_m = 0.05;
+      const auto corners = MarkerCornersInMarker(0.05);
+      for (int c = 0; c < 4; ++c)
+        o.corners_px[c] = *camera.Project(kf.camera_from_world * (marker.world_from_marker * corners[c]));
+      kf.markers.push_back(o);
+      const KeyFrameId kid = map->AddKeyFrame(kf);
+      map->SetFrameAnchor(kf.frame, {kid, Rigid3d()});
+    }
+    return map;
+  };
+  auto other = make_map(0, other_from_world, 2);
+  auto current = make_map(1, Rigid3d(), 3);
+  EXPECT_EQ(CommonAnchorForMerge(camera, *current, *other, {}), 5);
+  auto thin = make_map(2, Rigid3d(), 2);
+  EXPECT_EQ(CommonAnchorForMerge(camera, *thin, *other, {}), -1);
+
+  const Sim3d current_from_other = CurrentWorldFromOtherWorldThroughAnchor(*current, *other, 5);
+  EXPECT_LT(CommonAnchorDisagreement(*current, *other, current_from_other), 1e-9);
+  const MapMergeResult merge =
+      MergeMapsThroughAnchor(current.get(), current->keyframes().rbegin()->first, other.get(), 5, false);
+  EXPECT_TRUE(current->empty());
+  EXPECT_EQ(other->keyframes().size(), 5u);
+  EXPECT_DOUBLE_EQ(merge.scale, 1.0);
+  // Frame 101 (the current map's second camera) is now in the other map's world.
+  const Rigid3d merged = *other->FrameCameraFromWorld(FrameId(101));
+  const Rigid3d truth = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.05, 0, 0)) * other_from_world.Inverse();
+  EXPECT_LT((merged.translation - truth.translation).norm(), 1e-9);
+  EXPECT_LT(merged.rotation.angularDistance(truth.rotation), 1e-9);
 }
 
 }  // namespace

@@ -76,6 +76,10 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"cull_points", t.cull_points},
           {"cull_keyframes", t.cull_keyframes},
           {"merge_maps", t.merge_maps},
+          {"merge_by_place", t.merge_by_place},
+          {"anchor_merge_min_keyframes", t.anchor_merge.min_keyframes},
+          {"anchor_merge_min_span_s", t.anchor_merge.min_span_s},
+          {"anchor_merge_max_rms_px", t.anchor_merge.max_rms_px},
           {"merge_max_anchor_disagreement_m", t.merge_max_anchor_disagreement_m},
           {"loop_min_inliers", t.loop.min_inliers}};
 }
@@ -97,6 +101,10 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("cull_points", &t->cull_points);
   f.Get("cull_keyframes", &t->cull_keyframes);
   f.Get("merge_maps", &t->merge_maps);
+  f.Get("merge_by_place", &t->merge_by_place);
+  f.Get("anchor_merge_min_keyframes", &t->anchor_merge.min_keyframes);
+  f.Get("anchor_merge_min_span_s", &t->anchor_merge.min_span_s);
+  f.Get("anchor_merge_max_rms_px", &t->anchor_merge.max_rms_px);
   f.Get("merge_max_anchor_disagreement_m", &t->merge_max_anchor_disagreement_m);
   f.Get("loop_min_inliers", &t->loop.min_inliers);
   f.Finish();

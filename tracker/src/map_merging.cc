@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "monotag/backend/marker_bundle_adjustment.h"
+
 namespace monotag {
 
 bool CurrentMapSurvives(const Map& current, int current_index, const Map& other, int other_index) {
@@ -68,6 +70,52 @@ MapMergeResult MergeMaps(Map* current, KeyFrameId keyframe, Map* other, const Lo
     survivor->UpdateConnections(k);
     for (const KeyFrameId n : survivor->CovisibleKeyFrames(k)) survivor->UpdateConnections(n);
   }
+  survivor->BumpRevision();
+  return result;
+}
+
+int CommonAnchorForMerge(const Camera& camera, const Map& current, const Map& other,
+                         const AnchorMergeOptions& options) {
+  for (const auto& [id, marker] : current.markers()) {
+    const auto it = other.markers().find(id);
+    if (!marker.registered || it == other.markers().end() || !it->second.registered) continue;
+    int keyframes = 0;
+    TimestampNs first = 0, last = 0;
+    for (const auto& [k, kf] : current.keyframes())
+      for (const KeyFrameMarker& o : kf.markers) {
+        if (o.id != id || o.weight < 1.0) continue;
+        const double rms =
+            MarkerObservationRms(camera, kf.camera_from_world, marker.world_from_marker, marker.side_m, o.corners_px);
+        if (!(rms <= options.max_rms_px)) continue;
+        if (keyframes++ == 0) first = kf.timestamp_ns;
+        last = kf.timestamp_ns;
+      }
+    if (keyframes >= options.min_keyframes && NsToSeconds(last - first) >= options.min_span_s) return id;
+  }
+  return -1;
+}
+
+Sim3d CurrentWorldFromOtherWorldThroughAnchor(const Map& current, const Map& other, int marker) {
+  return Sim3d(current.markers().at(marker).world_from_marker * other.markers().at(marker).world_from_marker.Inverse());
+}
+
+MapMergeResult MergeMapsThroughAnchor(Map* current, KeyFrameId keyframe, Map* other, int marker,
+                                      bool current_survives) {
+  MapMergeResult result;
+  result.current_survives = current_survives;
+  const Sim3d current_from_other = CurrentWorldFromOtherWorldThroughAnchor(*current, *other, marker);
+  Map* survivor = current_survives ? current : other;
+  Map* absorbed = current_survives ? other : current;
+  absorbed->ApplySimilarity(current_survives ? current_from_other : current_from_other.Inverse());
+  KeyFrameId attach_to = survivor->keyframes().rbegin()->first;
+  for (auto it = survivor->keyframes().rbegin(); it != survivor->keyframes().rend(); ++it)
+    if (std::any_of(it->second.markers.begin(), it->second.markers.end(),
+                    [&](const KeyFrameMarker& o) { return o.id == marker; })) {
+      attach_to = it->first;
+      break;
+    }
+  result.ids = survivor->Absorb(absorbed, attach_to);
+  result.current_keyframe = current_survives ? keyframe : result.ids.keyframes.at(keyframe);
   survivor->BumpRevision();
   return result;
 }

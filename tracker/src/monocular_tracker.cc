@@ -472,7 +472,9 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
   frames_since_keyframe_ = 0;
   if (options_.merge_maps) {
     StageTimer timer(&timings_.loop_closure_s);
-    TryMapMerge(keyframe, current);
+    const int before = current_map_;
+    if (options_.merge_by_place) TryMapMerge(keyframe, current);
+    if (current_map_ == before && atlas_.maps()[current_map_]->HasKeyFrame(keyframe)) TryAnchorMerge(keyframe, current);
   }
 }
 
@@ -507,28 +509,57 @@ void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PendingFrame& curr
         continue;
       }
       const bool current_survives = CurrentMapSurvives(map, current_index, other, other_index);
-      const MapMergeResult merge = MergeMaps(&map, keyframe, &other, place, current_survives);
-      const int survivor = current_survives ? current_index : other_index;
-      const int absorbed = current_survives ? other_index : current_index;
-      Map& merged = *atlas_.maps()[survivor];
-      GlobalBundleAdjustment(camera_, &merged, options_.local_bundle);
-      // The absorbed map's keyframes are found again under their new ids.
-      KeyFrameIndex& index = place_index_.at(survivor);
-      for (const auto& [old_id, new_id] : merge.ids.keyframes) index.Add(new_id, KeyPointDescriptors(merged.keyframe(new_id)));
-      place_index_.erase(absorbed);
-      for (TrackedFrame& f : frames_)
-        if (f.map == absorbed) f.map = survivor;
-      current_map_ = survivor;
-      reference_keyframe_ = merge.current_keyframe;
-      last_pose_ = merged.keyframe(merge.current_keyframe).camera_from_world;
-      if (!current_survives) velocity_.translation *= merge.scale;
-      events_.push_back({"map_merge", current.frame, current.timestamp_ns, survivor,
-                         MapName(absorbed) + " into " + MapName(survivor) + " (" + evidence + "), scale " +
-                             std::to_string(merge.scale) + ", " + std::to_string(merge.fused) + " points fused, " +
-                             std::to_string(merge.ids.keyframes.size()) + " keyframes moved"});
+      AdoptMerge(current_index, other_index, MergeMaps(&map, keyframe, &other, place, current_survives), evidence,
+                 current);
       return;
     }
   }
+}
+
+void MonocularTracker::TryAnchorMerge(KeyFrameId keyframe, const PendingFrame& current) {
+  Map& map = *atlas_.maps()[current_map_];
+  const int current_index = current_map_;
+  if (!map.metric()) return;
+  for (int other_index = 0; other_index < static_cast<int>(atlas_.maps().size()); ++other_index) {
+    Map& other = *atlas_.maps()[other_index];
+    if (other_index == current_index || other.empty() || !other.metric()) continue;
+    const int marker = CommonAnchorForMerge(camera_, map, other, options_.anchor_merge);
+    if (marker < 0) continue;
+    const double disagreement =
+        CommonAnchorDisagreement(map, other, CurrentWorldFromOtherWorldThroughAnchor(map, other, marker));
+    const std::string evidence = "common anchor " + std::to_string(marker) + " with " + MapName(other_index);
+    if (disagreement > options_.merge_max_anchor_disagreement_m) {
+      events_.push_back({"merge_rejected", current.frame, current.timestamp_ns, current_index,
+                         evidence + "; another common anchor disagrees by " + std::to_string(disagreement) + " m"});
+      continue;
+    }
+    const bool current_survives = CurrentMapSurvives(map, current_index, other, other_index);
+    AdoptMerge(current_index, other_index, MergeMapsThroughAnchor(&map, keyframe, &other, marker, current_survives),
+               evidence, current);
+    return;
+  }
+}
+
+void MonocularTracker::AdoptMerge(int current_index, int other_index, const MapMergeResult& merge,
+                                  const std::string& evidence, const PendingFrame& current) {
+  const int survivor = merge.current_survives ? current_index : other_index;
+  const int absorbed = merge.current_survives ? other_index : current_index;
+  Map& merged = *atlas_.maps()[survivor];
+  GlobalBundleAdjustment(camera_, &merged, options_.local_bundle);
+  // The absorbed map's keyframes are found again under their new ids.
+  KeyFrameIndex& index = place_index_.at(survivor);
+  for (const auto& [old_id, new_id] : merge.ids.keyframes) index.Add(new_id, KeyPointDescriptors(merged.keyframe(new_id)));
+  place_index_.erase(absorbed);
+  for (TrackedFrame& f : frames_)
+    if (f.map == absorbed) f.map = survivor;
+  current_map_ = survivor;
+  reference_keyframe_ = merge.current_keyframe;
+  last_pose_ = merged.keyframe(merge.current_keyframe).camera_from_world;
+  if (!merge.current_survives) velocity_.translation *= merge.scale;
+  events_.push_back({"map_merge", current.frame, current.timestamp_ns, survivor,
+                     MapName(absorbed) + " into " + MapName(survivor) + " (" + evidence + "), scale " +
+                         std::to_string(merge.scale) + ", " + std::to_string(merge.fused) + " points fused, " +
+                         std::to_string(merge.ids.keyframes.size()) + " keyframes moved"});
 }
 
 bool MonocularTracker::SeedStructure(Map* map, const PendingFrame& current, const Rigid3d& camera_from_world) {

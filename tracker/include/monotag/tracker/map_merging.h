@@ -7,6 +7,7 @@
 // when both have the same state: a metric scale is never replaced by an arbitrary one. The
 // caller follows with a global BA, as after a loop.
 
+#include "monotag/core/camera.h"
 #include "monotag/core/map.h"
 #include "monotag/tracker/loop_closing.h"
 
@@ -33,5 +34,25 @@ double CommonAnchorDisagreement(const Map& current, const Map& other, const Sim3
 
 // `place` was verified with `keyframe` of `current` against `place.loop_keyframe` of `other`.
 MapMergeResult MergeMaps(Map* current, KeyFrameId keyframe, Map* other, const LoopResult& place, bool current_survives);
+
+struct AnchorMergeOptions {
+  int min_keyframes = 3;        // of the current map observing the common anchor ...
+  double min_span_s = 0.1;      // ... over at least this time ...
+  double max_rms_px = 3.0;      // ... each explained within this corner RMS
+};
+
+// A static anchor registered in both metric maps and seen well enough in the current one
+// (DESIGN.md §5: ≥ 3 frames over ≥ 0.1 s with marker RMS ≤ 3 px): its id, or -1.
+int CommonAnchorForMerge(const Camera& camera, const Map& current, const Map& other,
+                         const AnchorMergeOptions& options);
+
+// current_world_from_other_world through one anchor registered in both maps (rigid).
+Sim3d CurrentWorldFromOtherWorldThroughAnchor(const Map& current, const Map& other, int marker);
+
+// Merges two metric maps through a common anchor: rigidly, no points fused (the two parts
+// are joined by the anchors' marker factors in the following global BA). The absorbed map's
+// root hangs under the survivor's newest keyframe that sees the anchor.
+MapMergeResult MergeMapsThroughAnchor(Map* current, KeyFrameId keyframe, Map* other, int marker,
+                                      bool current_survives);
 
 }  // namespace monotag

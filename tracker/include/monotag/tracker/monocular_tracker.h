@@ -19,6 +19,7 @@
 #include "monotag/tracker/frame_tracker.h"
 #include "monotag/tracker/local_mapping.h"
 #include "monotag/tracker/loop_closing.h"
+#include "monotag/tracker/map_merging.h"
 #include "monotag/tracker/marker_tracking.h"
 #include "monotag/tracker/stage_timings.h"
 #include "monotag/tracker/two_view_initializer.h"
@@ -42,7 +43,9 @@ struct MonocularTrackerOptions {
   bool cull_keyframes = true;       // CullRedundantKeyFrames after every local BA
   KeyFrameCullingOptions keyframe_culling;
   bool merge_maps = true;           // a map seen again from another one merges into it
+  bool merge_by_place = true;       // false: only common anchors merge (metric maps)
   double merge_max_anchor_disagreement_m = 0.05;  // between anchors registered in both
+  AnchorMergeOptions anchor_merge;
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
   int min_relocalization_inliers = 30;
   int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
@@ -131,6 +134,13 @@ class MonocularTracker {
   // Another map seen again from the new keyframe: the two merge (map_merging.h) and
   // tracking goes on in the survivor.
   void TryMapMerge(KeyFrameId keyframe, const PendingFrame& current);
+  // A metric map and another metric map share a well-seen registered anchor: they merge
+  // rigidly through it (DESIGN.md §5 merge rule).
+  void TryAnchorMerge(KeyFrameId keyframe, const PendingFrame& current);
+  // After either merge: global BA, place index, frame records and tracking state follow the
+  // survivor; the map_merge event.
+  void AdoptMerge(int current_index, int other_index, const MapMergeResult& merge, const std::string& evidence,
+                  const PendingFrame& current);
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
   std::vector<MapPointId> LocalPoints(const Map& map) const;
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
