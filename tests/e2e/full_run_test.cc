@@ -239,7 +239,9 @@ TEST(FullRun, BadConfigIsRefusedAndNothingIsOverwritten) {
   ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 5 --out " + rec.string() + " --force"), 0);
   for (const std::string set : {"tracker.nonsense=1", "tracker.keyframe_interval=0", "tracker.keyframe_inlier_ratio=1.5",
                                 "metric.nonsense=1", "metric.assist_weight=2", "metric.marker_sigma_px=0",
-                                "metric.scale_min_keyframes=1", "output.nonsense=true", "output.arbitrary_scale=7"}) {
+                                "metric.scale_min_keyframes=1", "metric.transition_map_after_s=0",
+                                "tracker.anchor_merge_min_keyframes=0", "tracker.merge_max_anchor_disagreement_m=-1",
+                                "output.nonsense=true", "output.arbitrary_scale=7"}) {
     const fs::path out = Temp("bad_set_out");
     fs::remove_all(out);
     EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --set " + set), 2) << set;

@@ -113,6 +113,10 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
       t->final_bundle_iterations < 0 || !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
     throw ConfigError("tracker: orb_features >= 100, keyframe_interval >= 1, min_tracking_inliers >= 6, "
                       "search_radius_px > 0, keyframe_inlier_ratio in (0, 1], the rest non-negative");
+  if (!(t->triangulation.min_baseline_depth_ratio >= 0) || !(t->merge_max_anchor_disagreement_m > 0) ||
+      t->anchor_merge.min_keyframes < 1 || !(t->anchor_merge.min_span_s >= 0) || !(t->anchor_merge.max_rms_px > 0))
+    throw ConfigError("tracker: min_baseline_depth_ratio >= 0, merge_max_anchor_disagreement_m > 0, "
+                      "anchor_merge_min_keyframes >= 1, anchor_merge_min_span_s >= 0, anchor_merge_max_rms_px > 0");
 }
 
 nlohmann::json MetricJson(const MetricOptions& m) {
@@ -178,6 +182,7 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   if (m->assist_weight < 0 || m->assist_weight > 1) throw ConfigError("metric.assist_weight must be in [0, 1]");
   if (m->scale_min_keyframes < 2 || m->registration_min_keyframes < 1)
     throw ConfigError("metric: scale_min_keyframes must be >= 2 and registration_min_keyframes >= 1");
+  if (!(m->transition_map_after_s > 0)) throw ConfigError("metric.transition_map_after_s must be positive");
 }
 
 }  // namespace
