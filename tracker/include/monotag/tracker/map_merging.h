@@ -1,6 +1,8 @@
 #pragma once
-// Merging two maps of the Atlas through a verified place match (VerifyPlace between the
-// current map's new keyframe and a keyframe of another map): the absorbed map is moved into
+// Merging two maps of the Atlas, through a verified place match (below) or, between metric
+// maps, through a well-seen common anchor (MergeMapsThroughAnchor). A place match is
+// VerifyPlace between the current map's new keyframe and a keyframe of another map: the
+// absorbed map is moved into
 // the survivor's world by the match's similarity (rigid between metric maps, with its scale
 // otherwise), its structure joins the survivor under fresh ids, the matched points are fused
 // and a loop edge joins the two keyframes. The survivor is the metric map, or the older one
