@@ -7,6 +7,7 @@ add_library(monotag_backend
   src/marker_bundle_adjustment.cc
   src/point_bundle_adjustment.cc
   src/pose_graph.cc
+  src/silent_solve.cc
   src/solver_logging.cc
 )
 add_library(monotag::backend ALIAS monotag_backend)

@@ -6,6 +6,7 @@
 
 #include "cost_factories.h"
 #include "pose_block.h"
+#include "silent_solve.h"
 
 namespace monotag {
 namespace {
@@ -60,20 +61,15 @@ JointBundleSummary SolveJointBundle(const Camera& camera, JointBundleProblem* p,
   for (size_t i = 0; i < points.size(); ++i)
     if (point_used[i] && p->point_fixed[i]) problem.SetParameterBlockConstant(points[i].data());
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
-  solver_options.max_num_iterations = options.points.max_iterations;
-  solver_options.num_threads = options.points.num_threads;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary ceres_summary;
-  ceres::Solve(solver_options, &problem, &ceres_summary);
+  const internal::SolveReport report = internal::SolveSilently(
+      &problem, ceres::SPARSE_SCHUR, options.points.max_iterations, options.points.num_threads);
 
   JointBundleSummary summary;
-  summary.usable = ceres_summary.IsSolutionUsable();
-  summary.iterations = static_cast<int>(ceres_summary.iterations.size());
-  summary.initial_cost = ceres_summary.initial_cost;
-  summary.final_cost = ceres_summary.final_cost;
-  summary.brief = ceres_summary.BriefReport();
+  summary.usable = report.usable;
+  summary.iterations = report.iterations;
+  summary.initial_cost = report.initial_cost;
+  summary.final_cost = report.final_cost;
+  summary.brief = report.brief;
   if (summary.usable) {
     for (size_t i = 0; i < cameras.size(); ++i) p->camera_from_world[i] = cameras[i].ToRigid();
     for (size_t i = 0; i < markers.size(); ++i) p->world_from_marker[i] = markers[i].ToRigid();

@@ -7,6 +7,7 @@
 
 #include "cost_factories.h"
 #include "pose_block.h"
+#include "silent_solve.h"
 
 namespace monotag {
 namespace {
@@ -94,18 +95,11 @@ MarkerBundleSummary SolveMarkerBundle(const Camera& camera, std::vector<Rigid3d>
   internal::ConfigurePoseBlocks(&problem, &cameras, camera_used, camera_fixed, &quaternion_manifold);
   internal::ConfigurePoseBlocks(&problem, &markers, marker_used, marker_fixed, &quaternion_manifold);
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.num_threads = options.num_threads;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
-  ceres::Solver::Summary ceres_summary;
-  ceres::Solve(solver_options, &problem, &ceres_summary);
-
-  summary.usable = ceres_summary.IsSolutionUsable();
-  summary.iterations = static_cast<int>(ceres_summary.iterations.size());
-  summary.brief = ceres_summary.BriefReport();
+  const internal::SolveReport report =
+      internal::SolveSilently(&problem, ceres::SPARSE_SCHUR, options.max_iterations, options.num_threads);
+  summary.usable = report.usable;
+  summary.iterations = report.iterations;
+  summary.brief = report.brief;
   if (summary.usable) {
     for (size_t i = 0; i < cameras.size(); ++i) (*camera_from_world)[i] = cameras[i].ToRigid();
     for (size_t i = 0; i < markers.size(); ++i) (*world_from_marker)[i] = markers[i].ToRigid();

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include "monotag/backend/sim3_edge_error.h"
+#include "silent_solve.h"
 
 namespace monotag {
 
@@ -41,19 +42,14 @@ PoseGraphSummary SolvePoseGraph(std::vector<Sim3d>* camera_from_world, const std
       problem.SetParameterBlockConstant(blocks[k].t);
     }
   }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary ceres_summary;
-  ceres::Solve(solver_options, &problem, &ceres_summary);
+  const internal::SolveReport report =
+      internal::SolveSilently(&problem, ceres::SPARSE_NORMAL_CHOLESKY, options.max_iterations, 1);
   PoseGraphSummary summary;
-  summary.usable = ceres_summary.IsSolutionUsable();
-  summary.iterations = static_cast<int>(ceres_summary.iterations.size());
-  summary.initial_cost = ceres_summary.initial_cost;
-  summary.final_cost = ceres_summary.final_cost;
-  summary.brief = ceres_summary.BriefReport();
+  summary.usable = report.usable;
+  summary.iterations = report.iterations;
+  summary.initial_cost = report.initial_cost;
+  summary.final_cost = report.final_cost;
+  summary.brief = report.brief;
   if (!summary.usable) return summary;
   for (size_t k = 0; k < blocks.size(); ++k) {
     const Block& b = blocks[k];
