@@ -5,6 +5,7 @@
 
 #include <ceres/ceres.h>
 
+#include <memory>
 #include <string>
 
 namespace monotag::internal {
@@ -17,7 +18,9 @@ struct SolveReport {
   std::string brief;  // Ceres' one-line report
 };
 
+// `ordering` (optional) names the Schur elimination groups; without it Ceres searches for
+// an independent set, which costs more than a small solve.
 SolveReport SolveSilently(ceres::Problem* problem, ceres::LinearSolverType linear_solver, int max_iterations,
-                          int num_threads);
+                          int num_threads, std::shared_ptr<ceres::ParameterBlockOrdering> ordering = nullptr);
 
 }  // namespace monotag::internal

@@ -61,6 +61,12 @@ TEST(FullRun, DeskLoopIsMetricFromTheFirstMarker) {
   const fs::path third = Temp("desk_third");
   ASSERT_EQ(Monotag("run " + rec.string() + " --frames 0:60 --out " + third.string() + " --force"), 0);
   EXPECT_TRUE(ReadTextFile((again / "frames.jsonl").string()) == ReadTextFile((third / "frames.jsonl").string()));
+  // The front end running ahead on a second thread changes nothing.
+  const fs::path inline_front_end = Temp("desk_one_thread");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --frames 0:60 --threads 1 --out " + inline_front_end.string() + " --force"),
+            0);
+  EXPECT_TRUE(ReadTextFile((again / "frames.jsonl").string()) ==
+              ReadTextFile((inline_front_end / "frames.jsonl").string()));
 }
 
 // Without a seed (the seeding gate made unreachable) the map starts at arbitrary scale and

@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <optional>
 
@@ -28,8 +30,18 @@ struct TrackedRun {
   int frames_with_admitted = 0;
   int64_t first_admitted_frame = -1;
   int cache_hits = 0;
-  double tracking_s = 0.0;
+  double reading_and_markers_s = 0.0;    // front end, before ORB extraction
+  double tracking_s = 0.0;               // the tracker, extraction excluded
+  double waiting_for_front_end_s = 0.0;  // the tracker idle, the next frame not ready
   double final_optimization_s = 0.0;
+};
+
+// One frame's front-end output: markers detected and admitted, ORB features extracted.
+struct FrontEndFrame {
+  RecordingFrame frame;
+  std::optional<FrameMarkerResult> seen;
+  PreparedFrame prepared;
+  double reading_and_markers_s = 0.0;
 };
 
 TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup* setup, Recording* recording,
@@ -41,42 +53,65 @@ TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup
   options.metric = config.metric;
   if (!setup) options.metric.enabled = false;
   const auto [first_frame, end_frame] = ParseFrameRange(args.frames);
-  Progress progress(config.mode);
-  RecordingFrame frame;
   const int64_t count = recording->frames->frame_count();
-  while (recording->frames->Next(&frame)) {
-    if (frame.index < first_frame) continue;
-    if (end_frame >= 0 && frame.index >= end_frame) break;
+
+  // The front end of the next frame: reading, markers, ORB. Only this function touches the
+  // recording and the marker front end, always in frame order; the tracker is only read.
+  const auto next_frame = [&]() -> std::optional<FrontEndFrame> {
+    const auto start = Clock::now();
+    FrontEndFrame f;
+    do {
+      if (!recording->frames->Next(&f.frame)) return std::nullopt;
+    } while (f.frame.index < first_frame);
+    if (end_frame >= 0 && f.frame.index >= end_frame) return std::nullopt;
     if (!run.camera) {
-      run.camera = recording->camera->ScaledTo(frame.image.width, frame.image.height);
+      run.camera = recording->camera->ScaledTo(f.frame.image.width, f.frame.image.height);
       run.tracker = std::make_unique<MonocularTracker>(*run.camera, options);
     }
-    FrameRecord record;
-    record.frame = frame.index;
-    record.timestamp_ns = frame.timestamp_ns;
-    std::vector<AdmittedMarker> statics;
+    FrameMarkerInput input;
     if (front_end) {
-      FrameMarkerResult seen = front_end->Process(frame, *run.camera);
-      FrameMarkerInput input;
-      input.anchors = StaticMarkerEvidence(seen.static_markers, config.metric);
-      input.mask_regions = std::move(seen.quads);
-      const bool admitted = std::any_of(seen.static_markers.begin(), seen.static_markers.end(),
-                                        [](const AdmittedMarker& m) { return m.accepted; });
-      run.frames_with_admitted += admitted;
-      if (admitted && run.first_admitted_frame < 0) run.first_admitted_frame = frame.index;
-      const auto start = Clock::now();
-      run.tracker->ProcessFrame(frame.index, frame.timestamp_ns, frame.image, &input);
-      run.tracking_s += Seconds(start);
-      record.markers = std::move(seen.records);
-      statics = std::move(seen.static_markers);
-    } else {
-      const auto start = Clock::now();
-      run.tracker->ProcessFrame(frame.index, frame.timestamp_ns, frame.image);
-      run.tracking_s += Seconds(start);
+      f.seen = front_end->Process(f.frame, *run.camera);
+      input.anchors = StaticMarkerEvidence(f.seen->static_markers, config.metric);
+      input.mask_regions = f.seen->quads;
     }
+    f.reading_and_markers_s = Seconds(start);
+    f.prepared = run.tracker->PrepareFrame(f.frame.index, f.frame.timestamp_ns, f.frame.image,
+                                           front_end ? &input : nullptr);
+    return f;
+  };
+
+  // With two or more threads the front end of frame i+1 runs while the tracker processes
+  // frame i (DESIGN.md §1: parallel front end, joined in frame order). The first frame is
+  // prepared here: it creates the camera and the tracker.
+  const bool ahead = config.threads >= 2;
+  Progress progress(config.mode);
+  std::optional<FrontEndFrame> current = next_frame();
+  while (current) {
+    std::future<std::optional<FrontEndFrame>> upcoming;
+    if (ahead) upcoming = std::async(std::launch::async, next_frame);
+    run.reading_and_markers_s += current->reading_and_markers_s;
+    FrameRecord record;
+    record.frame = current->frame.index;
+    record.timestamp_ns = current->frame.timestamp_ns;
+    std::vector<AdmittedMarker> statics;
+    if (current->seen) {
+      const std::vector<AdmittedMarker>& seen = current->seen->static_markers;
+      const bool admitted =
+          std::any_of(seen.begin(), seen.end(), [](const AdmittedMarker& m) { return m.accepted; });
+      run.frames_with_admitted += admitted;
+      if (admitted && run.first_admitted_frame < 0) run.first_admitted_frame = current->frame.index;
+      record.markers = std::move(current->seen->records);
+      statics = std::move(current->seen->static_markers);
+    }
+    const auto start = Clock::now();
+    run.tracker->ProcessPrepared(std::move(current->prepared));
+    run.tracking_s += Seconds(start);
     run.records.push_back(std::move(record));
     run.static_markers.push_back(std::move(statics));
-    progress.Update(static_cast<int>(frame.index + 1), static_cast<int>(end_frame >= 0 ? end_frame : count));
+    progress.Update(static_cast<int>(current->frame.index + 1), static_cast<int>(end_frame >= 0 ? end_frame : count));
+    const auto wait_start = Clock::now();
+    current = ahead ? upcoming.get() : next_frame();
+    if (ahead) run.waiting_for_front_end_s += Seconds(wait_start);
   }
   progress.Finish();
   if (!run.camera)
@@ -111,7 +146,7 @@ nlohmann::json MarkerMapJson(const Atlas& atlas) {
 }
 
 void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* setup, const TrackedRun& run,
-            double total_start_s, Clock::time_point start, const std::string& out) {
+            Clock::time_point start, const std::string& out) {
   const auto export_start = Clock::now();
   const MonocularTracker& tracker = *run.tracker;
   const Atlas& atlas = tracker.atlas();
@@ -210,8 +245,12 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
     summary["observation_cache"] = {{"key", setup->cache_key}, {"reused_frames", run.cache_hits}};
   }
   const StageTimings& stages = tracker.timings();
-  summary["timings_s"] = {{"markers_and_reading", total_start_s - run.tracking_s - run.final_optimization_s},
+  // With the front end running ahead, its stages overlap the tracker's: the stages add up
+  // to more than the wall-clock total.
+  summary["timings_s"] = {{"front_end_ahead", config.threads >= 2},
+                          {"reading_and_markers", run.reading_and_markers_s},
                           {"tracker", run.tracking_s},
+                          {"waiting_for_front_end", run.waiting_for_front_end_s},
                           {"tracker_stages",
                            {{"orb_extraction", stages.extraction_s},
                             {"tracking", stages.tracking_s},
@@ -248,7 +287,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
   WriteFileAtomically(staged.path() + "/effective_config.json", Dump(config.ToJson()));
   const MarkerSetup* markers = setup ? &*setup : nullptr;
   const TrackedRun run = Track(args, config, markers, &recording, staged.path());
-  Export(args, config, markers, run, Seconds(start), start, staged.path());
+  Export(args, config, markers, run, start, staged.path());
   staged.Commit();
 }
 

@@ -76,11 +76,14 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
     bundle.max_iterations = 10;
     SolvePointBundle(camera, &cameras, &points, {false}, std::vector<bool>(points.size(), true), used, bundle);
     // Re-classify every match against the new pose, so early outliers can come back.
+    const std::vector<bool> solved_with = inlier;
     for (size_t i = 0; i < all.size(); ++i) {
       const auto pixel = camera.Project(cameras[0] * points[all[i].point]);
       const double chi2 = pixel ? (*pixel - all[i].pixel).squaredNorm() / (all[i].sigma_px * all[i].sigma_px) : 1e9;
       inlier[i] = chi2 <= options.chi2_threshold;
     }
+    // The same set again would give the same pose: the rounds have converged.
+    if (inlier == solved_with) break;
   }
   result.camera_from_world = cameras[0];
   for (size_t i = 0; i < all.size(); ++i) {

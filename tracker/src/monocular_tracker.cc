@@ -2,6 +2,7 @@
 
 #include <opencv2/calib3d.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -48,15 +49,29 @@ std::vector<MapPointId> MonocularTracker::LocalPointsAround(const Map& map, KeyF
 
 void MonocularTracker::ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray,
                                     const FrameMarkerInput* markers) {
+  ProcessPrepared(PrepareFrame(frame, timestamp_ns, gray, markers));
+}
+
+PreparedFrame MonocularTracker::PrepareFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray,
+                                             const FrameMarkerInput* markers) const {
+  const auto start = std::chrono::steady_clock::now();
+  PreparedFrame prepared;
+  prepared.frame = frame;
+  prepared.timestamp_ns = timestamp_ns;
   std::optional<Image> mask;
-  PendingFrame current{frame, timestamp_ns, {}, {}};
-  {
-    StageTimer timer(&timings_.extraction_s);
-    if (markers && !markers->mask_regions.empty())
-      mask = MakeExclusionMask(gray.width, gray.height, markers->mask_regions);
-    current.features = extractor_.Extract(gray, mask ? &*mask : nullptr, &camera_);
-  }
-  if (markers && options_.metric.enabled) current.markers = markers->anchors;
+  if (markers && !markers->mask_regions.empty())
+    mask = MakeExclusionMask(gray.width, gray.height, markers->mask_regions);
+  prepared.features = extractor_.Extract(gray, mask ? &*mask : nullptr, &camera_);
+  if (markers && options_.metric.enabled) prepared.anchors = markers->anchors;
+  prepared.extraction_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return prepared;
+}
+
+void MonocularTracker::ProcessPrepared(PreparedFrame prepared) {
+  timings_.extraction_s += prepared.extraction_s;
+  const int64_t frame = prepared.frame;
+  const TimestampNs timestamp_ns = prepared.timestamp_ns;
+  const PendingFrame current{frame, timestamp_ns, std::move(prepared.features), std::move(prepared.anchors)};
   TrackedFrame record;
   record.frame = frame;
   record.timestamp_ns = timestamp_ns;

@@ -82,11 +82,27 @@ struct TrackedFrame {
   double marker_rms_px = 0.0;
 };
 
+// A frame's image evidence, extracted before the tracker sees it: a pure function of the
+// image and the marker input, so it may run ahead on another thread (PrepareFrame).
+struct PreparedFrame {
+  int64_t frame = 0;
+  TimestampNs timestamp_ns = 0;
+  OrbFeatures features;
+  std::vector<KeyFrameMarker> anchors;  // static-marker evidence (metric runs)
+  double extraction_s = 0.0;
+};
+
 class MonocularTracker {
  public:
   MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options);
   // `markers`: null for a run without markers (ORB only).
   void ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray, const FrameMarkerInput* markers = nullptr);
+  // The two halves of ProcessFrame. PrepareFrame reads no tracker state and may run on
+  // another thread while the tracker processes the previous frame; frames must reach
+  // ProcessPrepared in order. The result is the same bytes either way.
+  PreparedFrame PrepareFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray,
+                             const FrameMarkerInput* markers = nullptr) const;
+  void ProcessPrepared(PreparedFrame prepared);
 
   // The final optimisation: a global bundle adjustment of every map. Frames follow their
   // keyframes, so every published pose benefits.
