@@ -236,6 +236,17 @@ TEST(FullRun, RealArucoVideoMarkerMapMatchesTheMarkerOnlyOne) {
               plane_rms * 1000, worst * 100);
   EXPECT_LE(plane_rms, 0.002);
   EXPECT_LE(worst, 0.01);
+  // The camera: published wherever the anchors or the ORB structure support it, and close
+  // to the marker-only trajectory (its own layout from every frame) without a scale fit.
+  const nlohmann::json summary = ReadJson(full / "summary.json");
+  const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(full.string()),
+                                                 ReadTumTrajectory((markers / "maps" / "map_0.tum").string()), {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  std::printf("aruco_single full: %d of %d frames, %.2f mm SE(3) RMS against marker-only, max %.2f mm\n",
+              summary["valid_frames"].get<int>(), summary["frames"].get<int>(), report.maps[0].ate_rmse_m * 1000,
+              report.maps[0].ate_max_m * 1000);
+  EXPECT_GE(summary["valid_frames"].get<double>(), 0.95 * summary["frames"].get<double>());
+  EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
 }
 
 // The config sections of the SLAM modes refuse unknown keys and bad values (exit 2) before

@@ -226,7 +226,7 @@ MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vect
   std::vector<int> ids;
   AddFixedAnchors(map, markers, excluded, &problem, &ids);
   const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 20));
-  const auto [rms, worst] = FullWeightRms(problem, summary);
+  const double rms = FullWeightRms(problem, summary).first;
   if (!summary.usable || !std::isfinite(rms)) {
     result.reason = "marker_rms";
     return result;
@@ -235,7 +235,10 @@ MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vect
   result.rms_px = rms;
   for (size_t i = 0; i < ids.size(); ++i)
     if (problem.marker_observations[i].weight >= 1.0) result.marker_ids.push_back(ids[i]);
-  result.ok = worst <= options.max_marker_rms_px;
+  // DESIGN.md §4: the pose is accepted at a corner RMS of its anchors within the limit, as in
+  // the marker-only reconstruction; a single anchor above it is reported by the frame's
+  // anchor consistency (residual-warning), and one far above it already left the solve.
+  result.ok = rms <= options.max_marker_rms_px;
   result.reason = result.ok ? "ok" : "marker_rms";
   // Subset-switch veto (DESIGN.md §5): a pose that leaves >= 2 of >= 3 visible anchors
   // unexplained and jumps away from the prediction is a different subset's story.
@@ -277,6 +280,10 @@ JointPoseResult RefinePoseWithMarkers(const Camera& camera, const Map& map, cons
       if (summary.marker_rms_px[i] > options.max_marker_rms_px) conflicting.push_back(ids[i]);
     if (!conflicting.empty() && round == 0) {
       excluded = conflicting;  // solve again without the markers the ORB evidence contradicts
+      for (size_t i = 0; i < ids.size(); ++i)
+        if (problem.marker_observations[i].weight >= 1.0 &&
+            std::find(conflicting.begin(), conflicting.end(), ids[i]) != conflicting.end())
+          result.conflicting_ids.push_back(ids[i]);
       continue;
     }
     result.camera_from_world = problem.camera_from_world[0];

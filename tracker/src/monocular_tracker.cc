@@ -278,44 +278,56 @@ void MonocularTracker::TrackWithMarkers(const Map& map, const PendingFrame& curr
                                         const Rigid3d& predicted, FrameTrackingResult* tracked, std::string* source,
                                         TrackedFrame* record) {
   const int map_index = current_map_;
-  if (!tracked->ok) {
-    const MarkerPose pose = PoseFromMarkers(camera_, map, current.markers,
-                                            lost_frames_ == 0 ? std::optional<Rigid3d>(predicted) : std::nullopt,
-                                            options_.metric);
-    if (pose.ok) {
-      if (lost_frames_ > 0)
-        events_.push_back({"relocalization", current.frame, current.timestamp_ns, map_index,
-                           "markers " + std::to_string(pose.marker_ids.size()) + " registered anchor(s)"});
-      // The ORB structure may still match from the marker pose.
-      FrameTrackingResult from_markers;
-      if (!seeded)
-        from_markers = TrackFrame(camera_, map, local_points, current.features, pose.camera_from_world, options_.tracking);
-      if (from_markers.ok) {
-        *tracked = from_markers;
-      } else {
-        *tracked = FrameTrackingResult();
-        tracked->ok = true;
-        tracked->reason = "ok";
-        tracked->camera_from_world = pose.camera_from_world;
-        tracked->inliers = 4 * static_cast<int>(pose.marker_ids.size());
-        *source = "marker";
-        record->marker_ids = pose.marker_ids;
-        record->marker_rms_px = pose.rms_px;
-      }
-    } else if (tracked->reason.empty()) {
-      tracked->reason = "markers_" + pose.reason;
-    }
+  const auto refine_orb_pose = [&]() { return RefineWithAnchors(map, current, tracked, source, record); };
+  bool orb_contradicted = false;
+  if (tracked->ok) {
+    orb_contradicted = !refine_orb_pose();
+    if (!orb_contradicted) return;
   }
-  if (tracked->ok && *source == "orb") {
-    const JointPoseResult joint = RefinePoseWithMarkers(camera_, map, current.features, tracked->inlier_matches,
-                                                        current.markers, tracked->camera_from_world, options_.metric);
-    if (!joint.marker_ids.empty()) {
-      tracked->camera_from_world = joint.camera_from_world;
-      *source = "marker+orb";
-      record->marker_ids = joint.marker_ids;
-      record->marker_rms_px = joint.marker_rms_px;
-    }
+  // ORB failed, or the anchors in view disagree with it (at low frame rates and in blur the
+  // motion model can lock onto the wrong structure): a pose from the anchors alone, if they
+  // agree among themselves, wins.
+  const MarkerPose pose = PoseFromMarkers(camera_, map, current.markers,
+                                          lost_frames_ == 0 ? std::optional<Rigid3d>(predicted) : std::nullopt,
+                                          options_.metric);
+  if (!pose.ok) {
+    if (!orb_contradicted && tracked->reason.empty()) tracked->reason = "markers_" + pose.reason;
+    return;
   }
+  if (lost_frames_ > 0)
+    events_.push_back({"relocalization", current.frame, current.timestamp_ns, map_index,
+                       "markers " + std::to_string(pose.marker_ids.size()) + " registered anchor(s)"});
+  *source = "orb";
+  record->marker_ids.clear();
+  // The ORB structure may still match from the marker pose.
+  FrameTrackingResult from_markers;
+  if (!seeded)
+    from_markers = TrackFrame(camera_, map, local_points, current.features, pose.camera_from_world, options_.tracking);
+  if (from_markers.ok) {
+    *tracked = from_markers;
+    if (refine_orb_pose()) return;
+  }
+  *tracked = FrameTrackingResult();
+  tracked->ok = true;
+  tracked->reason = "ok";
+  tracked->camera_from_world = pose.camera_from_world;
+  tracked->inliers = 4 * static_cast<int>(pose.marker_ids.size());
+  *source = "marker";
+  record->marker_ids = pose.marker_ids;
+  record->marker_rms_px = pose.rms_px;
+}
+
+bool MonocularTracker::RefineWithAnchors(const Map& map, const PendingFrame& current, FrameTrackingResult* tracked,
+                                         std::string* source, TrackedFrame* record) const {
+  const JointPoseResult joint = RefinePoseWithMarkers(camera_, map, current.features, tracked->inlier_matches,
+                                                      current.markers, tracked->camera_from_world, options_.metric);
+  if (!joint.marker_ids.empty()) {
+    tracked->camera_from_world = joint.camera_from_world;
+    *source = "marker+orb";
+    record->marker_ids = joint.marker_ids;
+    record->marker_rms_px = joint.marker_rms_px;
+  }
+  return joint.conflicting_ids.size() <= joint.marker_ids.size();
 }
 
 bool MonocularTracker::TransitionDue(const Map& map, const PendingFrame& current) {
@@ -356,6 +368,12 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
   if (!tracked.ok && !seeded) {
     KeyFrameId keyframe;
     FrameTrackingResult relocalized = Relocalize(map, current, &keyframe);
+    // In a metric map the anchors in view must not contradict a relocalised pose.
+    if (relocalized.ok && map.metric() && !current.markers.empty() &&
+        !RefineWithAnchors(map, current, &relocalized, &source, record)) {
+      relocalized.ok = false;
+      relocalized.reason = "relocalization_contradicted_by_anchors";
+    }
     if (relocalized.ok) {
       events_.push_back({"relocalization", current.frame, current.timestamp_ns, map_index,
                          std::to_string(relocalized.inliers) + " inliers against keyframe " +

@@ -85,7 +85,8 @@ MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vect
 // registered anchors seen (fixed markers). Reports the anchors used and their RMS.
 struct JointPoseResult {
   Rigid3d camera_from_world;
-  std::vector<int> marker_ids;
+  std::vector<int> marker_ids;      // the anchors the joint pose explains
+  std::vector<int> conflicting_ids; // full-weight anchors the ORB pose cannot explain
   double marker_rms_px = 0.0;
 };
 JointPoseResult RefinePoseWithMarkers(const Camera& camera, const Map& map, const OrbFeatures& features,

@@ -157,6 +157,10 @@ class MonocularTracker {
   // survivor; the map_merge event.
   void AdoptMerge(int current_index, int other_index, const MapMergeResult& merge, const std::string& evidence,
                   const PendingFrame& current);
+  // Refines an ORB pose jointly with the registered anchors it explains (source
+  // marker+orb); false when most full-weight anchors in view contradict it.
+  bool RefineWithAnchors(const Map& map, const PendingFrame& current, FrameTrackingResult* tracked, std::string* source,
+                         TrackedFrame* record) const;
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
   std::vector<MapPointId> LocalPoints(const Map& map) const;
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
