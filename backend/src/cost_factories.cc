@@ -1,53 +1,47 @@
 #include "cost_factories.h"
 
 #include "monotag/backend/marker_corner_error.h"
-#include "monotag/backend/point_reprojection_error.h"
+#include "monotag/backend/point_reprojection_cost.h"
 
 namespace monotag::internal {
 
-ceres::CostFunction* MakePointCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px) {
+namespace {
+
+// The analytic ORB point residual for the camera's model.
+template <PointCostBlocks kBlocks>
+ceres::CostFunction* MakeAnalyticPointCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px,
+                                           const double* camera_q, const double* camera_t,
+                                           const Eigen::Vector3d& point) {
   const double* params = camera.params().data();
   switch (camera.model()) {
     case CameraModelType::kPinhole:
-      return PointReprojectionError<PinholeModel>::Create(pixel, params, 0.0, sigma_px);
+      return new PointReprojectionCost<PinholeModel, kBlocks>(pixel, params, 0.0, sigma_px, camera_q, camera_t, point);
     case CameraModelType::kRadTan:
-      return PointReprojectionError<RadTanModel>::Create(pixel, params, camera.max_radius2(), sigma_px);
+      return new PointReprojectionCost<RadTanModel, kBlocks>(pixel, params, camera.max_radius2(), sigma_px, camera_q,
+                                                             camera_t, point);
     case CameraModelType::kFisheye:
-      return PointReprojectionError<FisheyeModel>::Create(pixel, params, camera.max_theta(), sigma_px);
+      return new PointReprojectionCost<FisheyeModel, kBlocks>(pixel, params, camera.max_theta(), sigma_px, camera_q,
+                                                              camera_t, point);
   }
   return nullptr;
+}
+
+}  // namespace
+
+ceres::CostFunction* MakePointCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px) {
+  return MakeAnalyticPointCost<PointCostBlocks::kPoseAndPoint>(camera, pixel, sigma_px, nullptr, nullptr,
+                                                               Eigen::Vector3d::Zero());
 }
 
 ceres::CostFunction* MakeFixedPointCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px,
                                         const Eigen::Vector3d& point) {
-  const double* params = camera.params().data();
-  switch (camera.model()) {
-    case CameraModelType::kPinhole:
-      return PointReprojectionError<PinholeModel>::CreateWithFixedPoint(pixel, params, 0.0, sigma_px, point);
-    case CameraModelType::kRadTan:
-      return PointReprojectionError<RadTanModel>::CreateWithFixedPoint(pixel, params, camera.max_radius2(), sigma_px,
-                                                                       point);
-    case CameraModelType::kFisheye:
-      return PointReprojectionError<FisheyeModel>::CreateWithFixedPoint(pixel, params, camera.max_theta(), sigma_px,
-                                                                        point);
-  }
-  return nullptr;
+  return MakeAnalyticPointCost<PointCostBlocks::kFixedPoint>(camera, pixel, sigma_px, nullptr, nullptr, point);
 }
 
 ceres::CostFunction* MakeFixedCameraCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px,
                                          const double* camera_q, const double* camera_t) {
-  const double* params = camera.params().data();
-  switch (camera.model()) {
-    case CameraModelType::kPinhole:
-      return PointReprojectionError<PinholeModel>::CreateWithFixedCamera(pixel, params, 0.0, sigma_px, camera_q, camera_t);
-    case CameraModelType::kRadTan:
-      return PointReprojectionError<RadTanModel>::CreateWithFixedCamera(pixel, params, camera.max_radius2(), sigma_px,
-                                                                        camera_q, camera_t);
-    case CameraModelType::kFisheye:
-      return PointReprojectionError<FisheyeModel>::CreateWithFixedCamera(pixel, params, camera.max_theta(), sigma_px,
-                                                                         camera_q, camera_t);
-  }
-  return nullptr;
+  return MakeAnalyticPointCost<PointCostBlocks::kFixedCamera>(camera, pixel, sigma_px, camera_q, camera_t,
+                                                              Eigen::Vector3d::Zero());
 }
 
 ceres::CostFunction* MakeCornerCost(const Camera& camera, const Eigen::Vector2d& observed, const Eigen::Vector3d& corner,

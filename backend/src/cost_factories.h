@@ -8,7 +8,7 @@
 
 namespace monotag::internal {
 
-// ORB point residual: blocks [camera q (4), camera t (3), point (3)].
+// ORB point residual (analytic Jacobians): blocks [camera q (4), camera t (3), point (3)].
 ceres::CostFunction* MakePointCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px);
 // The same residual with a constant point: blocks [camera q (4), camera t (3)].
 ceres::CostFunction* MakeFixedPointCost(const Camera& camera, const Eigen::Vector2d& pixel, double sigma_px,

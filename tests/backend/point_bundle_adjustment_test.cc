@@ -6,6 +6,7 @@
 #include <random>
 
 #include "monotag/backend/point_bundle_adjustment.h"
+#include "monotag/backend/point_reprojection_cost.h"
 #include "monotag/backend/point_reprojection_error.h"
 #include "jacobian_check.h"
 
@@ -22,30 +23,59 @@ TEST(PointReprojectionError, JacobiansMatchNumericDifferences) {
   ExpectJacobiansMatchNumeric(*cost, {camera_q, camera_t, point});
 }
 
-// The fixed-point form is the same residual with the same camera Jacobians.
-TEST(PointReprojectionError, FixedPointFormIsTheSameResidual) {
-  const std::vector<double> params = {300, 300, 320, 240, 0.02, -0.006, 0.001, -0.0002};
-  const Camera camera(CameraModelType::kFisheye, 640, 480, params);
+// The analytic residual is the autodiff one (the reference), value and Jacobians, for every
+// camera model and block layout, and matches central differences.
+template <typename Model>
+void ExpectAnalyticMatchesAutodiff(const Camera& camera, double limit) {
+  const std::vector<double>& params = camera.params();
   const Eigen::Vector2d observed(300, 260);
-  const Eigen::Vector3d point(0.3, 0.2, 0.8);
-  std::unique_ptr<ceres::CostFunction> full(
-      PointReprojectionError<FisheyeModel>::Create(observed, params.data(), camera.max_theta(), 1.44));
-  std::unique_ptr<ceres::CostFunction> fixed(PointReprojectionError<FisheyeModel>::CreateWithFixedPoint(
-      observed, params.data(), camera.max_theta(), 1.44, point));
-  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, -1).normalized()));
-  double camera_q[4] = {q.x(), q.y(), q.z(), q.w()}, camera_t[3] = {0.1, -0.2, 1.5};
-  double point_block[3] = {point.x(), point.y(), point.z()};
-  ExpectJacobiansMatchNumeric(*fixed, {camera_q, camera_t});
-  double full_residual[2], fixed_residual[2], full_q[8], full_t[6], full_p[6], fixed_q[8], fixed_t[6];
-  double* full_jacobians[3] = {full_q, full_t, full_p};
-  double* fixed_jacobians[2] = {fixed_q, fixed_t};
-  const double* full_blocks[3] = {camera_q, camera_t, point_block};
-  const double* fixed_blocks[2] = {camera_q, camera_t};
-  ASSERT_TRUE(full->Evaluate(full_blocks, full_residual, full_jacobians));
-  ASSERT_TRUE(fixed->Evaluate(fixed_blocks, fixed_residual, fixed_jacobians));
-  for (int r = 0; r < 2; ++r) EXPECT_DOUBLE_EQ(full_residual[r], fixed_residual[r]);
-  for (int i = 0; i < 8; ++i) EXPECT_DOUBLE_EQ(full_q[i], fixed_q[i]);
-  for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(full_t[i], fixed_t[i]);
+  const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, -1).normalized()));
+  double camera_q[4] = {q.x(), q.y(), q.z(), q.w()}, camera_t[3] = {0.1, -0.2, 1.5}, point[3] = {0.3, 0.2, 0.8};
+  const Eigen::Vector3d point_vector(point[0], point[1], point[2]);
+  std::unique_ptr<ceres::CostFunction> reference(
+      PointReprojectionError<Model>::Create(observed, params.data(), limit, 1.44));
+  double residual[2], jq[8], jt[6], jp[6];
+  double* jacobians[3] = {jq, jt, jp};
+  const double* blocks[3] = {camera_q, camera_t, point};
+  ASSERT_TRUE(reference->Evaluate(blocks, residual, jacobians));
+
+  PointReprojectionCost<Model, PointCostBlocks::kPoseAndPoint> full(observed, params.data(), limit, 1.44);
+  PointReprojectionCost<Model, PointCostBlocks::kFixedPoint> pose_only(observed, params.data(), limit, 1.44, nullptr,
+                                                                        nullptr, point_vector);
+  PointReprojectionCost<Model, PointCostBlocks::kFixedCamera> point_only(observed, params.data(), limit, 1.44,
+                                                                          camera_q, camera_t);
+  ExpectJacobiansMatchNumeric(full, {camera_q, camera_t, point});
+  ExpectJacobiansMatchNumeric(pose_only, {camera_q, camera_t});
+  ExpectJacobiansMatchNumeric(point_only, {point});
+  double r[2], aq[8], at[6], ap[6];
+  double* full_jacobians[3] = {aq, at, ap};
+  ASSERT_TRUE(full.Evaluate(blocks, r, full_jacobians));
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(r[i], residual[i], 1e-12);
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(aq[i], jq[i], 1e-9 * (1 + std::abs(jq[i])));
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(at[i], jt[i], 1e-9 * (1 + std::abs(jt[i])));
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(ap[i], jp[i], 1e-9 * (1 + std::abs(jp[i])));
+  double* pose_jacobians[2] = {aq, at};
+  ASSERT_TRUE(pose_only.Evaluate(blocks, r, pose_jacobians));
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(r[i], residual[i], 1e-12);
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(aq[i], jq[i], 1e-9 * (1 + std::abs(jq[i])));
+  const double* point_block[1] = {point};
+  double* point_jacobians[1] = {ap};
+  ASSERT_TRUE(point_only.Evaluate(point_block, r, point_jacobians));
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(r[i], residual[i], 1e-12);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(ap[i], jp[i], 1e-9 * (1 + std::abs(jp[i])));
+  // Behind the camera the residual is undefined, as in the reference.
+  double behind[3] = {0.0, 0.0, -5.0};
+  const double* behind_blocks[3] = {camera_q, camera_t, behind};
+  EXPECT_FALSE(full.Evaluate(behind_blocks, r, nullptr));
+}
+
+TEST(PointReprojectionCost, AnalyticJacobiansEqualTheAutodiffReference) {
+  const Camera pinhole(CameraModelType::kPinhole, 640, 480, {450, 451, 320, 240});
+  const Camera radtan(CameraModelType::kRadTan, 640, 480, {450, 451, 320, 240, -0.1, 0.01, 0.0003, -0.0002, 0.001});
+  const Camera fisheye(CameraModelType::kFisheye, 640, 480, {300, 300, 320, 240, 0.02, -0.006, 0.001, -0.0002});
+  ExpectAnalyticMatchesAutodiff<PinholeModel>(pinhole, 0.0);
+  ExpectAnalyticMatchesAutodiff<RadTanModel>(radtan, radtan.max_radius2());
+  ExpectAnalyticMatchesAutodiff<FisheyeModel>(fisheye, fisheye.max_theta());
 }
 
 // Pose-only: every point fixed (the tracker's case); a perturbed camera returns to the

@@ -3,8 +3,6 @@
 // Parameter blocks: [camera_from_world rotation (Eigen quaternion x y z w, 4),
 //                    camera_from_world translation (3), world point (3)].
 // Templated on the camera model (camera_models.h); intrinsics are constants.
-// CreateWithFixedPoint / CreateWithFixedCamera: the same residual with the point or the
-// camera a constant (pose-only solves, the boundary keyframes of local BA).
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/rotation.h>
@@ -47,57 +45,6 @@ class PointReprojectionError {
                                      double model_limit, double sigma_px) {
     return new ceres::AutoDiffCostFunction<PointReprojectionError, 2, 4, 3, 3>(
         new PointReprojectionError(observed_px, camera_params, model_limit, sigma_px));
-  }
-
-  // The same residual with the point held constant: blocks [camera q (4), camera t (3)].
-  // Pose-only tracking differentiates 7 parameters instead of 10 and the points never
-  // become parameter blocks.
-  class FixedPoint {
-   public:
-    FixedPoint(const PointReprojectionError& error, const Eigen::Vector3d& point) : error_(error), point_(point) {}
-    template <typename T>
-    bool operator()(const T* camera_q, const T* camera_t, T* residual) const {
-      const T point[3] = {T(point_.x()), T(point_.y()), T(point_.z())};
-      return error_(camera_q, camera_t, point, residual);
-    }
-
-   private:
-    PointReprojectionError error_;
-    Eigen::Vector3d point_;
-  };
-
-  // The same residual seen from a constant camera: blocks [world point (3)]. Local BA's
-  // boundary keyframes hold the window this way.
-  class FixedCamera {
-   public:
-    FixedCamera(const PointReprojectionError& error, const double* camera_q, const double* camera_t) : error_(error) {
-      for (int i = 0; i < 4; ++i) q_[i] = camera_q[i];
-      for (int i = 0; i < 3; ++i) t_[i] = camera_t[i];
-    }
-    template <typename T>
-    bool operator()(const T* point, T* residual) const {
-      const T q[4] = {T(q_[0]), T(q_[1]), T(q_[2]), T(q_[3])};
-      const T t[3] = {T(t_[0]), T(t_[1]), T(t_[2])};
-      return error_(q, t, point, residual);
-    }
-
-   private:
-    PointReprojectionError error_;
-    double q_[4];
-    double t_[3];
-  };
-
-  static ceres::CostFunction* CreateWithFixedCamera(const Eigen::Vector2d& observed_px, const double* camera_params,
-                                                    double model_limit, double sigma_px, const double* camera_q,
-                                                    const double* camera_t) {
-    return new ceres::AutoDiffCostFunction<FixedCamera, 2, 3>(
-        new FixedCamera(PointReprojectionError(observed_px, camera_params, model_limit, sigma_px), camera_q, camera_t));
-  }
-
-  static ceres::CostFunction* CreateWithFixedPoint(const Eigen::Vector2d& observed_px, const double* camera_params,
-                                                   double model_limit, double sigma_px, const Eigen::Vector3d& point) {
-    return new ceres::AutoDiffCostFunction<FixedPoint, 2, 4, 3>(
-        new FixedPoint(PointReprojectionError(observed_px, camera_params, model_limit, sigma_px), point));
   }
 
  private:
