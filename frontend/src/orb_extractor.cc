@@ -1,6 +1,7 @@
 #include "monotag/frontend/orb_extractor.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -220,6 +221,15 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
 
     cv::Mat blurred;
     cv::GaussianBlur(level_image, blurred, cv::Size(7, 7), 2, 2, cv::BORDER_REFLECT_101);
+    // The steered pairs as offsets into this level's rows: no multiply per test.
+    const int step = static_cast<int>(blurred.step);
+    std::vector<std::array<int, 512>> offsets(kOrientationBins);
+    for (int bin = 0; bin < kOrientationBins; ++bin)
+      for (int bit = 0; bit < 256; ++bit) {
+        const auto& p = steered_[bin][bit];
+        offsets[bin][2 * bit] = p[1] * step + p[0];
+        offsets[bin][2 * bit + 1] = p[3] * step + p[2];
+      }
     for (const Candidate& c : kept) {
       const int cx = static_cast<int>(std::lround(c.x)), cy = static_cast<int>(std::lround(c.y));
       OrbKeypoint keypoint;
@@ -231,14 +241,13 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
       keypoint.pixel = Eigen::Vector2d((c.x + 0.5) * scale - 0.5, (c.y + 0.5) * scale - 0.5);
       double turns = keypoint.angle_rad / (2.0 * 3.14159265358979323846);
       turns -= std::floor(turns);
-      const auto& pairs = steered_[static_cast<int>(std::lround(turns * kOrientationBins)) % kOrientationBins];
+      const int* pair = offsets[static_cast<int>(std::lround(turns * kOrientationBins)) % kOrientationBins].data();
       const uint8_t* centre = blurred.ptr<uint8_t>(cy) + cx;
-      const int step = static_cast<int>(blurred.step);
-      OrbDescriptor descriptor{};
-      for (int bit = 0; bit < 256; ++bit) {
-        const auto& p = pairs[bit];
-        if (centre[p[1] * step + p[0]] < centre[p[3] * step + p[2]])
-          descriptor[bit / 8] |= static_cast<uint8_t>(1u << (bit % 8));
+      OrbDescriptor descriptor;
+      for (int byte = 0; byte < 32; ++byte, pair += 16) {
+        unsigned value = 0;
+        for (int bit = 0; bit < 8; ++bit) value |= static_cast<unsigned>(centre[pair[2 * bit]] < centre[pair[2 * bit + 1]]) << bit;
+        descriptor[byte] = static_cast<uint8_t>(value);
       }
       out.keypoints.push_back(keypoint);
       out.descriptors.push_back(descriptor);
