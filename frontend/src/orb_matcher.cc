@@ -54,26 +54,41 @@ std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& k
                                                const std::vector<OrbDescriptor>& descriptors,
                                                const std::vector<ProjectedPoint>& points,
                                                const ProjectionMatchOptions& options) {
-  // A coarse grid over the keypoints so that each window visits only nearby cells.
+  // A coarse grid over the keypoints so that each window visits only nearby cells: the
+  // keypoints sorted by cell, each cell a range of that order.
   constexpr double kCell = 32.0;
-  std::map<std::pair<int, int>, std::vector<int>> grid;
-  for (int i = 0; i < static_cast<int>(keypoints.size()); ++i)
-    grid[{static_cast<int>(std::floor(keypoints[i].pixel.x() / kCell)), static_cast<int>(std::floor(keypoints[i].pixel.y() / kCell))}]
-        .push_back(i);
-  std::map<int, DescriptorMatch> by_keypoint;  // keypoint -> best claim
+  int max_x = 0, max_y = 0;
+  std::vector<std::pair<int, int>> cell_of(keypoints.size());
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    cell_of[i] = {std::max(0, static_cast<int>(std::floor(keypoints[i].pixel.x() / kCell))),
+                  std::max(0, static_cast<int>(std::floor(keypoints[i].pixel.y() / kCell)))};
+    max_x = std::max(max_x, cell_of[i].first);
+    max_y = std::max(max_y, cell_of[i].second);
+  }
+  const int cells_x = max_x + 1, cells_y = max_y + 1;
+  std::vector<int> cell_start(static_cast<size_t>(cells_x) * cells_y + 1, 0);
+  for (const auto& [x, y] : cell_of) ++cell_start[y * cells_x + x + 1];
+  for (size_t c = 1; c < cell_start.size(); ++c) cell_start[c] += cell_start[c - 1];
+  std::vector<int> by_cell(keypoints.size());
+  {
+    std::vector<int> next(cell_start.begin(), cell_start.end() - 1);
+    for (size_t i = 0; i < keypoints.size(); ++i)
+      by_cell[next[cell_of[i].second * cells_x + cell_of[i].first]++] = static_cast<int>(i);
+  }
+  std::vector<DescriptorMatch> claim(keypoints.size(), {-1, -1, std::numeric_limits<int>::max()});  // best per keypoint
   for (int p = 0; p < static_cast<int>(points.size()); ++p) {
     const ProjectedPoint& point = points[p];
     const double radius = options.radius_px * std::pow(options.scale_factor, point.predicted_octave);
-    const int x0 = static_cast<int>(std::floor((point.pixel.x() - radius) / kCell));
-    const int x1 = static_cast<int>(std::floor((point.pixel.x() + radius) / kCell));
-    const int y0 = static_cast<int>(std::floor((point.pixel.y() - radius) / kCell));
-    const int y1 = static_cast<int>(std::floor((point.pixel.y() + radius) / kCell));
+    const int x0 = std::max(0, static_cast<int>(std::floor((point.pixel.x() - radius) / kCell)));
+    const int x1 = std::min(cells_x - 1, static_cast<int>(std::floor((point.pixel.x() + radius) / kCell)));
+    const int y0 = std::max(0, static_cast<int>(std::floor((point.pixel.y() - radius) / kCell)));
+    const int y1 = std::min(cells_y - 1, static_cast<int>(std::floor((point.pixel.y() + radius) / kCell)));
     int best = -1, best_distance = std::numeric_limits<int>::max(), second = std::numeric_limits<int>::max();
     for (int gy = y0; gy <= y1; ++gy) {
       for (int gx = x0; gx <= x1; ++gx) {
-        const auto it = grid.find({gx, gy});
-        if (it == grid.end()) continue;
-        for (int k : it->second) {
+        const int cell = gy * cells_x + gx;
+        for (int j = cell_start[cell]; j < cell_start[cell + 1]; ++j) {
+          const int k = by_cell[j];
           if (std::abs(keypoints[k].octave - point.predicted_octave) > options.octave_tolerance) continue;
           if ((keypoints[k].pixel - point.pixel).squaredNorm() > radius * radius) continue;
           const int d = HammingDistance(point.descriptor, descriptors[k]);
@@ -89,11 +104,11 @@ std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& k
     }
     if (best < 0 || best_distance > options.max_distance) continue;
     if (second != std::numeric_limits<int>::max() && best_distance > options.ratio * second) continue;
-    const auto claim = by_keypoint.find(best);
-    if (claim == by_keypoint.end() || best_distance < claim->second.distance) by_keypoint[best] = {p, best, best_distance};
+    if (best_distance < claim[best].distance) claim[best] = {p, best, best_distance};
   }
   std::vector<DescriptorMatch> matches;
-  for (const auto& [keypoint, match] : by_keypoint) matches.push_back(match);
+  for (const DescriptorMatch& match : claim)
+    if (match.first >= 0) matches.push_back(match);
   std::sort(matches.begin(), matches.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return matches;
 }
