@@ -94,6 +94,22 @@ class PointReprojectionCost : public internal::PointCostBase<kBlocks>::Type {
     const internal::RotatedPoint rotated = internal::Rotate(q, x);
     const Eigen::Vector3d camera = rotated.value + Eigen::Vector3d(t[0], t[1], t[2]);
 
+    if (!jacobians) {  // the cost alone: no jets
+      double params[CameraModel::kNumParams];
+      for (int i = 0; i < CameraModel::kNumParams; ++i) params[i] = camera_params_[i];
+      const double point[3] = {camera.x(), camera.y(), camera.z()};
+      double pixel[2];
+      bool ok;
+      if constexpr (CameraModel::kNumParams == 4) {
+        ok = CameraModel::Project(params, point, pixel);
+      } else {
+        ok = CameraModel::Project(params, point, pixel, model_limit_);
+      }
+      if (!ok) return false;
+      residuals[0] = (pixel[0] - observed_px_.x()) * inverse_sigma_;
+      residuals[1] = (pixel[1] - observed_px_.y()) * inverse_sigma_;
+      return true;
+    }
     using Jet = ceres::Jet<double, 3>;
     Jet params[CameraModel::kNumParams];
     for (int i = 0; i < CameraModel::kNumParams; ++i) params[i] = Jet(camera_params_[i]);
@@ -108,7 +124,6 @@ class PointReprojectionCost : public internal::PointCostBase<kBlocks>::Type {
     if (!ok) return false;
     residuals[0] = (pixel[0].a - observed_px_.x()) * inverse_sigma_;
     residuals[1] = (pixel[1].a - observed_px_.y()) * inverse_sigma_;
-    if (!jacobians) return true;
 
     Eigen::Matrix<double, 2, 3> d_camera;  // whitened residual by camera-frame point
     d_camera.row(0) = pixel[0].v.transpose() * inverse_sigma_;
