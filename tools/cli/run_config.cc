@@ -126,6 +126,7 @@ nlohmann::json MetricJson(const MetricOptions& m) {
           {"max_marker_rms_px", m.max_marker_rms_px},
           {"subset_veto_jump_m", m.subset_veto_jump_m},
           {"subset_veto_min_unexplained", m.subset_veto_min_unexplained},
+          {"anchor_override_max_gap_s", m.anchor_override_max_gap_s},
           {"marker_sigma_px", m.marker_sigma_px},
           {"marker_huber_px", m.marker_huber_px},
           {"assist_weight", m.assist_weight},
@@ -156,6 +157,7 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   f.Get("max_marker_rms_px", &m->max_marker_rms_px);
   f.Get("subset_veto_jump_m", &m->subset_veto_jump_m);
   f.Get("subset_veto_min_unexplained", &m->subset_veto_min_unexplained);
+  f.Get("anchor_override_max_gap_s", &m->anchor_override_max_gap_s);
   f.Get("marker_sigma_px", &m->marker_sigma_px);
   f.Get("marker_huber_px", &m->marker_huber_px);
   f.Get("assist_weight", &m->assist_weight);
@@ -183,6 +185,7 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   if (m->scale_min_keyframes < 2 || m->registration_min_keyframes < 1)
     throw ConfigError("metric: scale_min_keyframes must be >= 2 and registration_min_keyframes >= 1");
   if (!(m->transition_map_after_s > 0)) throw ConfigError("metric.transition_map_after_s must be positive");
+  if (!(m->anchor_override_max_gap_s >= 0)) throw ConfigError("metric.anchor_override_max_gap_s must be >= 0");
 }
 
 }  // namespace

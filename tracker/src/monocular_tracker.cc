@@ -282,7 +282,11 @@ void MonocularTracker::TrackWithMarkers(const Map& map, const PendingFrame& curr
   bool orb_contradicted = false;
   if (tracked->ok) {
     orb_contradicted = !refine_orb_pose();
-    if (!orb_contradicted) return;
+    const bool anchors_continuous =
+        anchors_explained_at_ && NsToSeconds(current.timestamp_ns - *anchors_explained_at_) <=
+                                     options_.metric.anchor_override_max_gap_s;
+    if (*source == "marker+orb") anchors_explained_at_ = current.timestamp_ns;
+    if (!orb_contradicted || !anchors_continuous) return;
   }
   // ORB failed, or the anchors in view disagree with it (at low frame rates and in blur the
   // motion model can lock onto the wrong structure): a pose from the anchors alone, if they
@@ -305,8 +309,12 @@ void MonocularTracker::TrackWithMarkers(const Map& map, const PendingFrame& curr
     from_markers = TrackFrame(camera_, map, local_points, current.features, pose.camera_from_world, options_.tracking);
   if (from_markers.ok) {
     *tracked = from_markers;
-    if (refine_orb_pose()) return;
+    if (refine_orb_pose()) {
+      if (*source == "marker+orb") anchors_explained_at_ = current.timestamp_ns;
+      return;
+    }
   }
+  anchors_explained_at_ = current.timestamp_ns;
   *tracked = FrameTrackingResult();
   tracked->ok = true;
   tracked->reason = "ok";

@@ -25,6 +25,10 @@ struct MetricOptions {
   // jumping more than this from the prediction is refused.
   double subset_veto_jump_m = 0.05;
   int subset_veto_min_unexplained = 2;
+  // Anchors that explained the pose this recently may overrule an ORB pose most of them
+  // contradict (a moving or bent scene, a wrong motion model). Anchors seen again after
+  // longer (a revisit) contradict a drifted map instead: loop closure corrects that.
+  double anchor_override_max_gap_s = 1.0;
   double marker_sigma_px = 0.5;
   double marker_huber_px = 2.0;
   double assist_weight = 0.05;       // quality-rejected neighbours: low-weight corners only
