@@ -42,8 +42,9 @@ TEST(MarkerRun, DeskLoopIsMetricToMillimetresAndDeterministic) {
   EXPECT_NEAR(map.sim3_scale, 1.0, 0.005);
   const nlohmann::json summary = ReadJson(out / "summary.json");
   EXPECT_EQ(summary["frames"], 90);
-  // Coverage equals the frames with an admitted marker (nothing vetoed here).
-  EXPECT_EQ(summary["valid_frames"], summary["frames_with_admitted_marker"]);
+  // Coverage equals the frames with an admitted marker minus the vetoed ones.
+  EXPECT_EQ(summary["valid_frames"].get<int>(),
+            summary["frames_with_admitted_marker"].get<int>() - summary["vetoed_frames"].get<int>());
   EXPECT_EQ(report.total_frames, 90);
   EXPECT_TRUE(fs::exists(out / "marker_map.json"));
   EXPECT_TRUE(fs::exists(out / "effective_config.json"));

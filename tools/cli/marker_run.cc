@@ -143,6 +143,7 @@ void RunMarkers(const RunArgs& args, const MarkerSetup& setup, Recording recordi
       {"valid_fraction_by_source", {{"marker", valid / n}, {"marker+orb", 0.0}, {"orb", 0.0}}},
       {"frames_with_admitted_marker", frames_with_admitted},
       {"coverage_of_marker_frames", frames_with_admitted ? static_cast<double>(valid) / frames_with_admitted : 0.0},
+      {"vetoed_frames", invalid_reasons.count("subset_switch_veto") ? invalid_reasons.at("subset_switch_veto") : 0},
       {"invalid_reasons", invalid_reasons},
       {"maps", summary_maps},
       {"num_maps", result.maps.size()},

@@ -41,7 +41,8 @@ void ReadAdmission(const nlohmann::json& json, AdmissionOptions* a) {
 nlohmann::json ReconstructionJson(const MarkerReconstructionOptions& r) {
   return {{"min_pair_support", r.min_pair_support}, {"pair_agreement_deg", r.pair_agreement_deg},
           {"pair_agreement_m", r.pair_agreement_m}, {"inlier_rms_px", r.inlier_rms_px},
-          {"max_frame_rms_px", r.max_frame_rms_px}, {"ba_sigma_px", r.bundle.sigma_px},
+          {"max_frame_rms_px", r.max_frame_rms_px}, {"subset_veto_jump_m", r.subset_veto_jump_m},
+          {"subset_veto_min_unexplained", r.subset_veto_min_unexplained}, {"ba_sigma_px", r.bundle.sigma_px},
           {"ba_huber_px", r.bundle.huber_px},       {"ba_max_iterations", r.bundle.max_iterations}};
 }
 
@@ -52,11 +53,15 @@ void ReadReconstruction(const nlohmann::json& json, MarkerReconstructionOptions*
   f.Get("pair_agreement_m", &r->pair_agreement_m);
   f.Get("inlier_rms_px", &r->inlier_rms_px);
   f.Get("max_frame_rms_px", &r->max_frame_rms_px);
+  f.Get("subset_veto_jump_m", &r->subset_veto_jump_m);
+  f.Get("subset_veto_min_unexplained", &r->subset_veto_min_unexplained);
   f.Get("ba_sigma_px", &r->bundle.sigma_px);
   f.Get("ba_huber_px", &r->bundle.huber_px);
   f.Get("ba_max_iterations", &r->bundle.max_iterations);
   f.Finish();
   if (r->min_pair_support < 1) throw ConfigError("marker_map.min_pair_support must be >= 1");
+  if (!(r->subset_veto_jump_m > 0) || r->subset_veto_min_unexplained < 1)
+    throw ConfigError("marker_map: subset_veto_jump_m must be positive and subset_veto_min_unexplained >= 1");
   if (!(r->bundle.sigma_px > 0) || !(r->bundle.huber_px > 0)) throw ConfigError("marker_map: ba_sigma_px and ba_huber_px must be positive");
 }
 

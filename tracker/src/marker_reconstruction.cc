@@ -292,9 +292,24 @@ MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vec
     }
   }
 
-  // 6. Final per-frame poses against the refined layout.
+  // 6. Final per-frame poses against the refined layout, each checked against the frame
+  // before it for a subset switch.
   for (const FrameMarkers& frame : frames) {
     FrameEstimate e = EstimateFrame(camera, frame, out.maps, options);
+    const FramePoseResult* previous = out.frames.empty() ? nullptr : &out.frames.back();
+    if (e.result.valid && previous && previous->valid && previous->map == e.result.map) {
+      const ReconstructedMap& map = out.maps[e.result.map];
+      const int visible = static_cast<int>(std::count_if(frame.markers.begin(), frame.markers.end(), [&](const auto& m) {
+        return m.accepted && map.world_from_marker.count(m.detection.id);
+      }));
+      const int unexplained = visible - static_cast<int>(e.result.marker_ids.size());
+      const double jump =
+          (e.result.world_from_camera.translation - previous->world_from_camera.translation).norm();
+      if (visible >= 3 && unexplained >= options.subset_veto_min_unexplained && jump > options.subset_veto_jump_m) {
+        e.result.valid = false;
+        e.result.reason = "subset_switch_veto";
+      }
+    }
     if (e.result.valid) {
       for (int id : e.result.marker_ids) ++out.maps[e.result.map].observations[id];
     }
