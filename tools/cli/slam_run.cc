@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <future>
 #include <map>
 #include <optional>
 
@@ -16,6 +15,7 @@
 #include "monotag/core/logging.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/tracker/monocular_tracker.h"
+#include "prefetch_queue.h"
 #include "progress.h"
 
 namespace monotag::cli {
@@ -80,15 +80,16 @@ TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup
     return f;
   };
 
-  // With two or more threads the front end of frame i+1 runs while the tracker processes
-  // frame i (DESIGN.md §1: parallel front end, joined in frame order). The first frame is
-  // prepared here: it creates the camera and the tracker.
-  const bool ahead = config.threads >= 2;
+  // With two or more threads the front end runs up to kFramesAhead frames ahead of the
+  // tracker on its own thread (DESIGN.md §1: parallel front end, joined in frame order):
+  // a keyframe's bundle adjustment no longer stalls it. The first frame is prepared here: it
+  // creates the camera and the tracker.
+  constexpr int kFramesAhead = 4;
   Progress progress(config.mode);
   std::optional<FrontEndFrame> current = next_frame();
+  std::optional<PrefetchQueue<FrontEndFrame>> ahead;
+  if (current && config.threads >= 2) ahead.emplace(next_frame, kFramesAhead);
   while (current) {
-    std::future<std::optional<FrontEndFrame>> upcoming;
-    if (ahead) upcoming = std::async(std::launch::async, next_frame);
     run.reading_and_markers_s += current->reading_and_markers_s;
     FrameRecord record;
     record.frame = current->frame.index;
@@ -110,9 +111,10 @@ TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup
     run.static_markers.push_back(std::move(statics));
     progress.Update(static_cast<int>(current->frame.index + 1), static_cast<int>(end_frame >= 0 ? end_frame : count));
     const auto wait_start = Clock::now();
-    current = ahead ? upcoming.get() : next_frame();
+    current = ahead ? ahead->Next() : next_frame();
     if (ahead) run.waiting_for_front_end_s += Seconds(wait_start);
   }
+  ahead.reset();
   progress.Finish();
   if (!run.camera)
     throw IoError("recording '" + args.input + "' has no frames" + (args.frames.empty() ? "" : " in " + args.frames));
