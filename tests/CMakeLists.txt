@@ -16,6 +16,7 @@ endfunction()
 
 monotag_add_test(core_test
   SOURCES core/geometry_test.cc core/camera_test.cc core/trajectory_test.cc core/file_io_test.cc core/map_test.cc
+    core/prefetch_queue_test.cc
   LIBS monotag::core opencv_core opencv_calib3d)
 
 monotag_add_test(frontend_test

@@ -13,9 +13,9 @@
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
 #include "monotag/core/logging.h"
+#include "monotag/core/prefetch_queue.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/tracker/monocular_tracker.h"
-#include "prefetch_queue.h"
 #include "progress.h"
 
 namespace monotag::cli {

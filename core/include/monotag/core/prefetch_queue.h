@@ -13,7 +13,7 @@
 #include <optional>
 #include <thread>
 
-namespace monotag::cli {
+namespace monotag {
 
 template <typename T>
 class PrefetchQueue {
@@ -85,4 +85,4 @@ class PrefetchQueue {
   std::thread worker_;  // last: starts after every member above exists
 };
 
-}  // namespace monotag::cli
+}  // namespace monotag
