@@ -95,33 +95,17 @@ class PointReprojectionCost : public internal::PointCostBase<kBlocks>::Type {
     const Eigen::Vector3d camera = rotated.value + Eigen::Vector3d(t[0], t[1], t[2]);
 
     if (!jacobians) {  // the cost alone: no jets
-      double params[CameraModel::kNumParams];
-      for (int i = 0; i < CameraModel::kNumParams; ++i) params[i] = camera_params_[i];
       const double point[3] = {camera.x(), camera.y(), camera.z()};
       double pixel[2];
-      bool ok;
-      if constexpr (CameraModel::kNumParams == 4) {
-        ok = CameraModel::Project(params, point, pixel);
-      } else {
-        ok = CameraModel::Project(params, point, pixel, model_limit_);
-      }
-      if (!ok) return false;
+      if (!Project(point, pixel)) return false;
       residuals[0] = (pixel[0] - observed_px_.x()) * inverse_sigma_;
       residuals[1] = (pixel[1] - observed_px_.y()) * inverse_sigma_;
       return true;
     }
     using Jet = ceres::Jet<double, 3>;
-    Jet params[CameraModel::kNumParams];
-    for (int i = 0; i < CameraModel::kNumParams; ++i) params[i] = Jet(camera_params_[i]);
     const Jet point[3] = {Jet(camera.x(), 0), Jet(camera.y(), 1), Jet(camera.z(), 2)};
     Jet pixel[2];
-    bool ok;
-    if constexpr (CameraModel::kNumParams == 4) {
-      ok = CameraModel::Project(params, point, pixel);
-    } else {
-      ok = CameraModel::Project(params, point, pixel, model_limit_);
-    }
-    if (!ok) return false;
+    if (!Project(point, pixel)) return false;
     residuals[0] = (pixel[0].a - observed_px_.x()) * inverse_sigma_;
     residuals[1] = (pixel[1].a - observed_px_.y()) * inverse_sigma_;
 
@@ -145,6 +129,17 @@ class PointReprojectionCost : public internal::PointCostBase<kBlocks>::Type {
   }
 
  private:
+  template <typename T>
+  bool Project(const T* camera_point, T* pixel) const {
+    T params[CameraModel::kNumParams];
+    for (int i = 0; i < CameraModel::kNumParams; ++i) params[i] = T(camera_params_[i]);
+    if constexpr (CameraModel::kNumParams == 4) {
+      return CameraModel::Project(params, camera_point, pixel);
+    } else {
+      return CameraModel::Project(params, camera_point, pixel, model_limit_);
+    }
+  }
+
   Eigen::Vector2d observed_px_;
   double camera_params_[CameraModel::kNumParams];
   double model_limit_;
