@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
       {"aruco fast (ArUco3, edge_fit)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"fast", true}}},
       {"aruco fast, downscaled (ratio 0.02, canonical 16 px)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"fast", true}, {"min_marker_length_ratio_original_img", 0.02}, {"min_side_length_canonical_img", 16}}},
       {"aruco none", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"corner_refinement", "none"}}},
+      {"aruco one threshold window (7 px)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"adaptive_thresh_win_size_min", 7}, {"adaptive_thresh_win_size_max", 7}}},
       {"apriltag default (decimate 1, edge_fit)", "apriltag", {{"family", "tag36h11"}}},
       {"apriltag fast (decimate 2)", "apriltag", {{"family", "tag36h11"}, {"quad_decimate", 2.0}}},
   };

@@ -303,6 +303,7 @@ void MonocularTracker::TrackWithMarkers(const Map& map, const PendingFrame& curr
                        "markers " + std::to_string(pose.marker_ids.size()) + " registered anchor(s)"});
   *source = "orb";
   record->marker_ids.clear();
+  record->marker_rms_px = 0.0;
   // The ORB structure may still match from the marker pose.
   FrameTrackingResult from_markers;
   if (!seeded)
