@@ -158,7 +158,9 @@ TEST(FullRun, AnchorsWithoutVisualScaleStartATransitionMap) {
   EXPECT_GE(transition_frame - first_anchor_frame, 60);  // 2 s at 30 fps, not earlier
   for (const auto& frame : ReadLines(out / "frames.jsonl")) {
     const int f = frame["frame"];
-    if (f < transition_frame) EXPECT_FALSE(frame["camera"]["valid"]) << f;  // arbitrary scale: not published
+    if (f < transition_frame) {
+      EXPECT_FALSE(frame["camera"]["valid"]) << f;  // arbitrary scale: not published
+    }
     if (f == transition_frame) {
       EXPECT_TRUE(frame["camera"]["valid"]);
       EXPECT_EQ(frame["camera"]["metric_state"], "metric");
@@ -246,6 +248,28 @@ TEST(FullRun, RealArucoVideoMarkerMapMatchesTheMarkerOnlyOne) {
               summary["valid_frames"].get<int>(), summary["frames"].get<int>(), report.maps[0].ate_rmse_m * 1000,
               report.maps[0].ate_max_m * 1000);
   EXPECT_GE(summary["valid_frames"].get<double>(), 0.95 * summary["frames"].get<double>());
+  EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
+}
+
+// room_loop walks around a room and comes back to the desk with the anchors: with place
+// recognition off, seeing anchor 0 again after the loop closes it onto the anchor's pose.
+TEST(FullRun, RevisitedAnchorClosesTheLoop) {
+  const fs::path rec = Temp("room_rec"), out = Temp("room_out");
+  ASSERT_EQ(Monotag("synth --scenario room_loop --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force --set tracker.loop_closure=false"), 0);
+  int accepted = 0;
+  for (const auto& e : ReadLines(out / "events.jsonl")) {
+    EXPECT_NE(e["type"], "loop_accepted") << "place-recognition loops are off";
+    if (e["type"] != "marker_loop_accepted") continue;
+    ++accepted;
+    EXPECT_GT(e["frame"].get<int>(), 300) << "the desk is seen again at the end of the walk";
+  }
+  EXPECT_EQ(accepted, 1);
+  const eval::EvalReport report =
+      eval::Evaluate(eval::ReadEstimate(out.string()), ReadTumTrajectory((rec / "gt" / "camera.tum").string()), {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  std::printf("room_loop full, marker loop only: %d frames, SE(3) ATE %.2f mm, max %.2f mm\n", report.maps[0].frames,
+              report.maps[0].ate_rmse_m * 1000, report.maps[0].ate_max_m * 1000);
   EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
 }
 

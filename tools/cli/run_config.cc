@@ -78,6 +78,8 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"relocalization_keyframes", t.relocalization_keyframes},
           {"final_bundle_iterations", t.final_bundle_iterations},
           {"loop_closure", t.loop.enabled},
+          {"marker_loop_closure", t.loop.markers},
+          {"marker_loop_min_correction_m", t.loop.marker_min_correction_m},
           {"cull_points", t.cull_points},
           {"cull_keyframes", t.cull_keyframes},
           {"merge_maps", t.merge_maps},
@@ -103,6 +105,8 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("relocalization_keyframes", &t->relocalization_keyframes);
   f.Get("final_bundle_iterations", &t->final_bundle_iterations);
   f.Get("loop_closure", &t->loop.enabled);
+  f.Get("marker_loop_closure", &t->loop.markers);
+  f.Get("marker_loop_min_correction_m", &t->loop.marker_min_correction_m);
   f.Get("cull_points", &t->cull_points);
   f.Get("cull_keyframes", &t->cull_keyframes);
   f.Get("merge_maps", &t->merge_maps);
@@ -115,7 +119,7 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Finish();
   if (t->orb.num_features < 100 || t->keyframe_interval < 1 || t->tracking.min_inliers < 6 ||
       !(t->tracking.search_radius_px > 0) || t->triangulation_neighbours < 1 || t->max_lost_frames < 0 ||
-      t->final_bundle_iterations < 0 || !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
+      t->final_bundle_iterations < 0 || !(t->loop.marker_min_correction_m >= 0) || !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
     throw ConfigError("tracker: orb_features >= 100, keyframe_interval >= 1, min_tracking_inliers >= 6, "
                       "search_radius_px > 0, keyframe_inlier_ratio in (0, 1], the rest non-negative");
   if (!(t->triangulation.min_baseline_depth_ratio >= 0) || !(t->merge_max_anchor_disagreement_m > 0) ||

@@ -30,6 +30,11 @@ struct LoopOptions {
   int ransac_iterations = 300;
   int min_projection_matches = 80;  // the loop neighbourhood seen from the corrected pose
   int covisibility_edge_weight = 100;
+  // Marker-assisted loops (metric maps): a keyframe that sees a registered anchor again,
+  // away from every keyframe that saw it before, closes a loop onto the anchor's pose when
+  // its ORB pose misses the anchor by more than this (camera centre).
+  bool markers = true;
+  double marker_min_correction_m = 0.005;
 };
 
 struct LoopResult {

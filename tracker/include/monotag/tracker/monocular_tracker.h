@@ -147,6 +147,10 @@ class MonocularTracker {
   // Place recognition and loop closure after a new keyframe (events loop_rejected,
   // loop_accepted); a closed loop is followed by a global bundle adjustment.
   void TryLoopClosure(Map* map, KeyFrameId keyframe, const PendingFrame& current);
+  // A registered anchor seen again from a keyframe that shares no points with the keyframes
+  // that saw it before: the anchors' pose of the keyframe is the loop constraint (events
+  // marker_loop_accepted, marker_loop_rejected). True when a loop was closed.
+  bool TryMarkerLoopClosure(Map* map, KeyFrameId keyframe, const PendingFrame& current);
   // Another map seen again from the new keyframe: the two merge (map_merging.h) and
   // tracking goes on in the survivor.
   void TryMapMerge(KeyFrameId keyframe, const PendingFrame& current);
