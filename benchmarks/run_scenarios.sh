@@ -15,6 +15,8 @@ for scenario in desk_loop two_stations two_stations_low_parallax wrist_static wr
   rec="$work/$scenario-$camera"
   out="$work/$scenario-$camera-$mode"
   [ -d "$rec" ] || "$monotag" -v 0 synth --scenario "$scenario" --camera "$camera" --out "$rec"
+  # A fresh output: an old one's observation cache would skip the marker detection.
+  rm -rf "$out"
   start=$(date +%s.%N)
   if ! "$monotag" -v 0 run "$rec" --mode "$mode" --out "$out" --force; then
     echo "| $scenario | $camera | $mode | run failed | | | | | | | | |"
