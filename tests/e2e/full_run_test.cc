@@ -282,6 +282,8 @@ TEST(FullRun, BadConfigIsRefusedAndNothingIsOverwritten) {
                                 "metric.nonsense=1", "metric.assist_weight=2", "metric.marker_sigma_px=0",
                                 "metric.scale_min_keyframes=1", "metric.transition_map_after_s=0",
                                 "tracker.anchor_merge_min_keyframes=0", "tracker.merge_max_anchor_disagreement_m=-1",
+                                "tracker.marker_loop_min_correction_m=-0.1", "metric.anchor_override_max_gap_s=-1",
+                                "marker_map.subset_veto_jump_m=0", "marker_map.subset_veto_min_unexplained=0",
                                 "output.nonsense=true", "output.arbitrary_scale=7"}) {
     const fs::path out = Temp("bad_set_out");
     fs::remove_all(out);
