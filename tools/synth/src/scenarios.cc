@@ -164,12 +164,15 @@ const Eigen::Vector3d kDeskA(0.0, 2.0, 0.75), kDeskB(6.8, 0.0, 0.75);
 const Eigen::Vector3d kEyeA = kDeskA + Eigen::Vector3d(0.0, -0.5, 0.45);
 const Eigen::Vector3d kEyeB = kDeskB + Eigen::Vector3d(-0.5, 0.0, 0.45);
 
-// The first 3.5 s: at desk A, a look over it, rising towards the room.
-std::vector<CameraWaypoint> StationAOpening() {
+// The first 3.5 s at desk A (a look over it, rising towards the room), then `walk`.
+std::vector<CameraWaypoint> FromStationA(const std::vector<CameraWaypoint>& walk) {
   const Eigen::Vector3d up(0, 0, 0.35);
-  return {Waypoint(0.0, kEyeA + Eigen::Vector3d(-0.1, 0, 0), kDeskA),
-          Waypoint(2.0, kEyeA + Eigen::Vector3d(0.12, 0.05, 0.02), kDeskA + Eigen::Vector3d(0.05, 0, 0)),
-          Waypoint(3.5, kEyeA + up * 0.5, kDeskA + Eigen::Vector3d(1.0, -0.3, 0.5))};
+  std::vector<CameraWaypoint> path = {
+      Waypoint(0.0, kEyeA + Eigen::Vector3d(-0.1, 0, 0), kDeskA),
+      Waypoint(2.0, kEyeA + Eigen::Vector3d(0.12, 0.05, 0.02), kDeskA + Eigen::Vector3d(0.05, 0, 0)),
+      Waypoint(3.5, kEyeA + up * 0.5, kDeskA + Eigen::Vector3d(1.0, -0.3, 0.5))};
+  path.insert(path.end(), walk.begin(), walk.end());
+  return path;
 }
 
 // Two workstations never seen together, 7 m apart: A, the walk to B, B, back to A.
@@ -183,23 +186,20 @@ Scene TwoStations(uint32_t seed) {
   AddDeskMarker(&scene, 1, a + Eigen::Vector3d(0.15, 0.02, 0.0), -15.0);
   AddDeskMarker(&scene, 2, b + Eigen::Vector3d(-0.08, 0.14, 0.0), 80.0);
   AddDeskMarker(&scene, 3, b + Eigen::Vector3d(0.02, -0.15, 0.0), 100.0);
-  scene.camera_path = StationAOpening();
-  scene.camera_path.insert(
-      scene.camera_path.end(),
-      {
-          Waypoint(5.0, Eigen::Vector3d(1.5, 0.8, 1.55), Eigen::Vector3d(5.0, 0.3, 1.3)),
-          Waypoint(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
-          Waypoint(9.5, kEyeB, b),
-          Waypoint(11.5, kEyeB + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
-          // The head turns back through north (at most about 170 deg/s), so the look-at
-          // target never passes close to the eye.
-          Waypoint(12.2, kEyeB + Eigen::Vector3d(0.0, 0.0, 0.08), kEyeB + Eigen::Vector3d(1.4, 1.4, -0.2)),
-          Waypoint(12.9, kEyeB + Eigen::Vector3d(-0.12, -0.12, 0.18), kEyeB + Eigen::Vector3d(-0.5, 2.0, 0.0)),
-          Waypoint(13.6, kEyeB + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
-          Waypoint(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
-          Waypoint(18.0, kEyeA + Eigen::Vector3d(0.1, 0, 0), a),
-          Waypoint(20.0, kEyeA + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),
-      });
+  scene.camera_path = FromStationA({
+      Waypoint(5.0, Eigen::Vector3d(1.5, 0.8, 1.55), Eigen::Vector3d(5.0, 0.3, 1.3)),
+      Waypoint(7.5, Eigen::Vector3d(4.0, 0.3, 1.55), Eigen::Vector3d(7.5, 0.0, 1.0)),
+      Waypoint(9.5, kEyeB, b),
+      Waypoint(11.5, kEyeB + Eigen::Vector3d(0.03, 0.12, 0.02), b + Eigen::Vector3d(0, 0.05, 0)),
+      // The head turns back through north (at most about 170 deg/s), so the look-at
+      // target never passes close to the eye.
+      Waypoint(12.2, kEyeB + Eigen::Vector3d(0.0, 0.0, 0.08), kEyeB + Eigen::Vector3d(1.4, 1.4, -0.2)),
+      Waypoint(12.9, kEyeB + Eigen::Vector3d(-0.12, -0.12, 0.18), kEyeB + Eigen::Vector3d(-0.5, 2.0, 0.0)),
+      Waypoint(13.6, kEyeB + Eigen::Vector3d(-0.3, -0.3, 0.3), Eigen::Vector3d(3.0, 0.5, 1.3)),
+      Waypoint(15.5, Eigen::Vector3d(3.0, 0.8, 1.55), Eigen::Vector3d(0.0, 1.6, 1.1)),
+      Waypoint(18.0, kEyeA + Eigen::Vector3d(0.1, 0, 0), a),
+      Waypoint(20.0, kEyeA + Eigen::Vector3d(-0.08, 0.02, 0), a + Eigen::Vector3d(-0.03, 0, 0)),
+  });
   scene.frames = 600;
   return scene;
 }
@@ -214,16 +214,13 @@ Scene TwoStationsLowParallax(uint32_t seed) {
   for (SurfaceSpec& surface : scene.surfaces)
     if (surface.name == "ceiling" || surface.name == "wall_south" || surface.name == "wall_west")
       surface.texture.type = "flat";
-  scene.camera_path = StationAOpening();
-  scene.camera_path.insert(
-      scene.camera_path.end(),
-      {
-          Waypoint(5.5, Eigen::Vector3d(1.2, 1.1, 1.5), Eigen::Vector3d(7.5, 0.9, 1.4)),
-          Waypoint(8.0, Eigen::Vector3d(4.4, 0.6, 1.5), Eigen::Vector3d(7.5, 0.5, 1.3)),
-          Waypoint(10.0, kEyeB, kDeskB),
-          Waypoint(12.0, kEyeB + Eigen::Vector3d(0.03, 0.12, 0.02), kDeskB + Eigen::Vector3d(0, 0.05, 0)),
-          Waypoint(13.0, kEyeB + Eigen::Vector3d(-0.05, -0.08, 0.03), kDeskB + Eigen::Vector3d(0, -0.05, 0)),
-      });
+  scene.camera_path = FromStationA({
+      Waypoint(5.5, Eigen::Vector3d(1.2, 1.1, 1.5), Eigen::Vector3d(7.5, 0.9, 1.4)),
+      Waypoint(8.0, Eigen::Vector3d(4.4, 0.6, 1.5), Eigen::Vector3d(7.5, 0.5, 1.3)),
+      Waypoint(10.0, kEyeB, kDeskB),
+      Waypoint(12.0, kEyeB + Eigen::Vector3d(0.03, 0.12, 0.02), kDeskB + Eigen::Vector3d(0, 0.05, 0)),
+      Waypoint(13.0, kEyeB + Eigen::Vector3d(-0.05, -0.08, 0.03), kDeskB + Eigen::Vector3d(0, -0.05, 0)),
+  });
   scene.frames = 390;
   return scene;
 }
