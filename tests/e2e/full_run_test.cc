@@ -273,6 +273,19 @@ TEST(FullRun, RevisitedAnchorClosesTheLoop) {
   EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
 }
 
+// An unreadable frame in the middle of a recording, read by the front-end thread, stops the
+// run with an I/O error (exit 3); the output folder is not created in its place.
+TEST(FullRun, UnreadableFrameStopsTheRunWithAnIoError) {
+  const fs::path rec = Temp("corrupt_rec"), out = Temp("corrupt_out");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 30 --out " + rec.string() + " --force"), 0);
+  WriteFileAtomically((rec / "images" / "000012.png").string(), "not a png");
+  fs::remove_all(out);
+  for (const char* threads : {"1", "2"}) {
+    EXPECT_EQ(Monotag("run " + rec.string() + " --threads " + threads + " --out " + out.string()), 3) << threads;
+    EXPECT_FALSE(fs::exists(out)) << threads;
+  }
+}
+
 // The config sections of the SLAM modes refuse unknown keys and bad values (exit 2) before
 // anything is written, and an existing output is never replaced without --force (exit 3).
 TEST(FullRun, BadConfigIsRefusedAndNothingIsOverwritten) {
