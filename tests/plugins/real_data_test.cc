@@ -207,7 +207,9 @@ TEST(ExternalPlugin, ClearErrorsForMissingFileSymbolAndVersion) {
   };
   EXPECT_NE(message("/nonexistent/libnothing.so").find("does not exist"), std::string::npos);
   const std::string libm = "/lib/x86_64-linux-gnu/libm.so.6";
-  if (fs::exists(libm)) EXPECT_NE(message(libm).find("no entry point"), std::string::npos) << message(libm);
+  if (fs::exists(libm)) {
+    EXPECT_NE(message(libm).find("no entry point"), std::string::npos) << message(libm);
+  }
   EXPECT_NE(message(MONOTAG_WRONG_ABI_PLUGIN).find("ABI version 2"), std::string::npos)
       << message(MONOTAG_WRONG_ABI_PLUGIN);
   EXPECT_THROW(CreateMarkerDetector("ouija", nlohmann::json::object()), ConfigError);
