@@ -118,7 +118,11 @@ TEST(LocalMapping, RedundantKeyFramesGoUnlessTheyCarryMarkerEvidence) {
       KeyFrame kf;
       kf.frame = FrameId(10 * i);
       kf.keypoints.resize(20);
-      if (marker_in_two && i == 2) kf.markers.push_back(KeyFrameMarker{7});
+      if (marker_in_two && i == 2) {
+        KeyFrameMarker marker;
+        marker.id = 7;
+        kf.markers.push_back(marker);
+      }
       kfs.push_back(map.AddKeyFrame(kf));
       map.SetFrameAnchor(FrameId(10 * i + 1), {kfs.back(), Rigid3d()});
     }

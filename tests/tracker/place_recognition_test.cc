@@ -26,8 +26,11 @@ TEST(PlaceRecognition, FindsAKeyFrameByItsDescriptorsAndForgetsRemovedOnes) {
   }
   const auto scores = index.Scores(keyframes[2]);
   ASSERT_TRUE(scores.count(KeyFrameId(2)));
-  for (const auto& [k, score] : scores)
-    if (k != KeyFrameId(2)) EXPECT_LT(score, 0.1 * scores.at(KeyFrameId(2)));
+  for (const auto& [k, score] : scores) {
+    if (k != KeyFrameId(2)) {
+      EXPECT_LT(score, 0.1 * scores.at(KeyFrameId(2)));
+    }
+  }
   index.Remove(KeyFrameId(2), keyframes[2]);
   EXPECT_EQ(index.size(), 3u);
   EXPECT_FALSE(index.Scores(keyframes[2]).count(KeyFrameId(2)));
