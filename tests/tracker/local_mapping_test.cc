@@ -121,6 +121,7 @@ TEST(LocalMapping, RedundantKeyFramesGoUnlessTheyCarryMarkerEvidence) {
       if (marker_in_two && i == 2) {
         KeyFrameMarker marker;
         marker.id = 7;
+        marker.corners_px.fill(Eigen::Vector2d::Zero());  // Eigen leaves them uninitialised
         kf.markers.push_back(marker);
       }
       kfs.push_back(map.AddKeyFrame(kf));
