@@ -3,7 +3,9 @@
 add_library(monotag_tracker
   src/marker_reconstruction.cc
   src/marker_tracking.cc
+  src/anchor_views.cc
   src/frame_tracker.cc
+  src/interval_closure.cc
   src/local_mapping.cc
   src/loop_closing.cc
   src/map_correction.cc

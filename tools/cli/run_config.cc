@@ -152,6 +152,9 @@ nlohmann::json MetricJson(const MetricOptions& m) {
           {"seed_max_rotation_disagreement_deg", m.seed_max_rotation_disagreement_deg},
           {"seed_max_direction_disagreement_deg", m.seed_max_direction_disagreement_deg},
           {"min_map_points_for_orb", m.min_map_points_for_orb},
+          {"closure_min_keyframes", m.closure_min_keyframes},
+          {"closure_max_sigma", m.closure_max_sigma},
+          {"closure_min_corner_sigma_px", m.closure_min_corner_sigma_px},
           {"reanchoring", m.reanchoring},
           {"reanchor_min_discrepancy", m.reanchor_min_discrepancy},
           {"reanchor_min_sigmas", m.reanchor_min_sigmas},
@@ -183,6 +186,9 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   f.Get("seed_max_rotation_disagreement_deg", &m->seed_max_rotation_disagreement_deg);
   f.Get("seed_max_direction_disagreement_deg", &m->seed_max_direction_disagreement_deg);
   f.Get("min_map_points_for_orb", &m->min_map_points_for_orb);
+  f.Get("closure_min_keyframes", &m->closure_min_keyframes);
+  f.Get("closure_max_sigma", &m->closure_max_sigma);
+  f.Get("closure_min_corner_sigma_px", &m->closure_min_corner_sigma_px);
   f.Get("reanchoring", &m->reanchoring);
   f.Get("reanchor_min_discrepancy", &m->reanchor_min_discrepancy);
   f.Get("reanchor_min_sigmas", &m->reanchor_min_sigmas);
@@ -195,6 +201,9 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
     throw ConfigError("metric: scale_min_keyframes must be >= 2 and registration_min_keyframes >= 1");
   if (!(m->transition_map_after_s > 0)) throw ConfigError("metric.transition_map_after_s must be positive");
   if (!(m->anchor_override_max_gap_s >= 0)) throw ConfigError("metric.anchor_override_max_gap_s must be >= 0");
+  if (m->closure_min_keyframes < 2) throw ConfigError("metric.closure_min_keyframes must be >= 2");
+  if (!(m->closure_max_sigma > 0) || !(m->closure_min_corner_sigma_px > 0))
+    throw ConfigError("metric: closure_max_sigma and closure_min_corner_sigma_px must be positive");
 }
 
 }  // namespace

@@ -7,8 +7,7 @@
 #include <set>
 
 #include "monotag/backend/joint_bundle_adjustment.h"
-#include "monotag/backend/pose_graph.h"
-#include "monotag/tracker/map_correction.h"
+#include "monotag/tracker/anchor_views.h"
 
 namespace monotag {
 namespace {
@@ -62,59 +61,6 @@ std::pair<double, double> FullWeightRms(const JointBundleProblem& problem, const
     ++n;
   }
   return {n ? std::sqrt(sum / n) : std::numeric_limits<double>::infinity(), worst};
-}
-
-// One keyframe's view of an anchor: its centre in the map and in the anchor's frame.
-struct Correspondence {
-  Eigen::Vector3d centre_map, centre_marker;
-  Eigen::Quaterniond map_from_camera, marker_from_camera;
-  KeyFrameId keyframe;
-};
-
-// The similarity marker_from_map: rotation from the camera orientations (a short, nearly
-// straight path leaves the centres alone blind to rotations about it), then scale and
-// translation from the centres.
-std::optional<Sim3d> FitSimilarity(const std::vector<Correspondence>& list) {
-  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-  for (const Correspondence& c : list) {
-    Eigen::Quaterniond q = c.marker_from_camera * c.map_from_camera.conjugate();
-    if (sum.dot(q.coeffs()) < 0) q.coeffs() *= -1.0;
-    sum += q.coeffs();
-  }
-  const Eigen::Quaterniond rotation = Eigen::Quaterniond(sum).normalized();
-  Eigen::Vector3d mean_map = Eigen::Vector3d::Zero(), mean_marker = Eigen::Vector3d::Zero();
-  for (const Correspondence& c : list) {
-    mean_map += c.centre_map / static_cast<double>(list.size());
-    mean_marker += c.centre_marker / static_cast<double>(list.size());
-  }
-  double numerator = 0.0, denominator = 0.0;
-  for (const Correspondence& c : list) {
-    const Eigen::Vector3d rotated = rotation * (c.centre_map - mean_map);
-    numerator += rotated.dot(c.centre_marker - mean_marker);
-    denominator += rotated.squaredNorm();
-  }
-  if (!(denominator > 0) || !(numerator > 0)) return std::nullopt;
-  const double scale = numerator / denominator;
-  return Sim3d(scale, rotation, mean_marker - scale * (rotation * mean_map));
-}
-
-// Resolved full-weight observations of each marker, one per keyframe.
-std::map<int, std::vector<Correspondence>> AnchorViews(const Map& map, int* observations, int* keyframes) {
-  std::map<int, std::vector<Correspondence>> views;
-  for (const auto& [id, kf] : map.keyframes()) {
-    bool any = false;
-    for (const KeyFrameMarker& m : kf.markers) {
-      if (m.weight < 1.0 || !m.resolved) continue;
-      const Rigid3d map_from_camera = kf.camera_from_world.Inverse();
-      const Rigid3d marker_from_camera = m.camera_from_marker[0].Inverse();
-      views[m.id].push_back({map_from_camera.translation, marker_from_camera.translation, map_from_camera.rotation,
-                             marker_from_camera.rotation, id});
-      if (observations) ++*observations;
-      any = true;
-    }
-    if (keyframes) *keyframes += any;
-  }
-  return views;
 }
 
 }  // namespace
@@ -308,6 +254,7 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
   };
   std::map<int, std::vector<Estimate>> estimates;
   std::map<int, double> sides;
+  const std::set<int> awaiting = AnchorsAwaitingClosure(*map);
   for (const auto& [id, kf] : map->keyframes()) {
     for (const KeyFrameMarker& m : kf.markers) {
       const auto it = map->markers().find(m.id);
@@ -325,7 +272,7 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
     landmark.id = id;
     landmark.side_m = side;
     const auto found = estimates.find(id);
-    if (found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes)
+    if (awaiting.count(id) || found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes)
       continue;
     const std::vector<Estimate>& list = found->second;
     double baseline = 0.0;
@@ -375,7 +322,7 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
 MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOptions& options) {
   MetricisationResult result;
   int keyframes_with_evidence = 0;
-  std::map<int, std::vector<Correspondence>> centres = AnchorViews(*map, &result.observations, &keyframes_with_evidence);
+  std::map<int, std::vector<AnchorView>> centres = AnchorViews(*map, &result.observations, &keyframes_with_evidence);
   result.keyframes = keyframes_with_evidence;
   if (result.observations < options.scale_min_observations || keyframes_with_evidence < options.scale_min_keyframes) {
     result.reason = "too_few_marker_observations";
@@ -390,8 +337,8 @@ MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOpt
     result.reason = "too_few_keyframes_on_one_anchor";
     return result;
   }
-  for (const Correspondence& a : list)
-    for (const Correspondence& b : list)
+  for (const AnchorView& a : list)
+    for (const AnchorView& b : list)
       result.translation_m = std::max(result.translation_m, (a.centre_marker - b.centre_marker).norm());
   if (result.translation_m < options.scale_min_translation_m) {
     result.reason = "too_little_marker_translation";
@@ -405,7 +352,7 @@ MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOpt
   const Sim3d marker_from_map = *fitted;
   const double scale = marker_from_map.scale();
   double squared = 0.0;
-  for (const Correspondence& c : list) squared += (marker_from_map * c.centre_map - c.centre_marker).squaredNorm();
+  for (const AnchorView& c : list) squared += (marker_from_map * c.centre_map - c.centre_marker).squaredNorm();
   result.residual_m = std::sqrt(squared / list.size());
   result.scale = scale;
   if (result.residual_m > options.scale_max_residual_ratio * result.translation_m) {
@@ -432,107 +379,6 @@ MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOpt
     }
   }
   map->SetMetric();
-  result.committed = true;
-  result.reason = "ok";
-  return result;
-}
-
-ReanchorResult TryReanchor(const Camera& camera, Map* map, const MetricOptions& options) {
-  ReanchorResult result;
-  result.reason = "no_candidate_anchor";
-  if (!options.reanchoring || !map->metric()) return result;
-  std::map<int, std::vector<Correspondence>> views = AnchorViews(*map, nullptr, nullptr);
-  int best = -1;
-  for (const auto& [id, list] : views) {
-    const auto it = map->markers().find(id);
-    if (it != map->markers().end() && it->second.registered) continue;
-    if (best < 0 || list.size() > views[best].size()) best = id;
-  }
-  if (best < 0) return result;
-  const std::vector<Correspondence>& list = views[best];
-  result.marker = best;
-  if (static_cast<int>(list.size()) < options.scale_min_keyframes) {
-    result.reason = "too_few_keyframes";
-    return result;
-  }
-  const std::optional<Sim3d> fitted = FitSimilarity(list);
-  if (!fitted) {
-    result.reason = "degenerate_alignment";
-    return result;
-  }
-  // The scale and its uncertainty from the travel between pairs of B-region keyframes.
-  std::vector<double> ratios;
-  for (size_t i = 0; i < list.size(); ++i)
-    for (size_t j = i + 1; j < list.size(); ++j) {
-      const double measured = (list[i].centre_marker - list[j].centre_marker).norm();
-      const double in_map = (list[i].centre_map - list[j].centre_map).norm();
-      if (measured >= options.scale_min_translation_m && in_map > 0) ratios.push_back(measured / in_map);
-    }
-  if (ratios.size() < 2) {
-    result.reason = "too_little_marker_translation";
-    return result;
-  }
-  double mean = 0.0, variance = 0.0;
-  for (const double r : ratios) mean += r / ratios.size();
-  for (const double r : ratios) variance += (r - mean) * (r - mean) / (ratios.size() - 1);
-  result.scale = fitted->scale();
-  result.sigma = std::sqrt(variance / ratios.size());
-  const double discrepancy = std::abs(result.scale - 1.0);
-  if (discrepancy <= options.reanchor_min_discrepancy || discrepancy <= options.reanchor_min_sigmas * result.sigma) {
-    result.reason = "scale_consistent";
-    return result;
-  }
-  result.attempted = true;
-  // Region B: every keyframe since B was first seen, held at the measured scale. Region A:
-  // the earlier keyframes that see registered anchors, fixed.
-  KeyFrameId first_b = list.front().keyframe;
-  for (const Correspondence& c : list) first_b = std::min(first_b, c.keyframe);
-  const std::map<KeyFrameId, int> nodes = KeyFrameNodes(*map);
-  std::map<KeyFrameId, Sim3d> before;
-  for (const auto& [id, kf] : map->keyframes()) before[id] = Sim3d(kf.camera_from_world);
-  std::vector<Sim3d> values(nodes.size());
-  std::vector<bool> fixed(nodes.size(), false), held(nodes.size(), false);
-  for (const auto& [id, kf] : map->keyframes()) {
-    const int n = nodes.at(id);
-    values[n] = before[id];
-    if (!(id < first_b)) {
-      values[n].log_scale = -std::log(result.scale);  // camera units become metres
-      held[n] = true;
-      ++result.region_keyframes;
-      continue;
-    }
-    const bool sees_anchor = std::any_of(kf.markers.begin(), kf.markers.end(), [&](const KeyFrameMarker& m) {
-      const auto it = map->markers().find(m.id);
-      return m.weight >= 1.0 && it != map->markers().end() && it->second.registered;
-    });
-    fixed[n] = sees_anchor;
-    result.fixed_keyframes += sees_anchor;
-  }
-  if (result.fixed_keyframes == 0) {
-    result.reason = "no_anchor_region";
-    return result;
-  }
-  std::vector<PoseGraphEdge> edges;
-  std::set<std::pair<KeyFrameId, KeyFrameId>> inserted;
-  AddEssentialEdges(*map, nodes, before, 100, &inserted, &edges);
-  PoseGraphOptions graph;
-  graph.max_iterations = 100;
-  if (!SolvePoseGraph(&values, fixed, edges, graph, &held).usable) {
-    result.reason = "graph_failed";
-    return result;
-  }
-  std::map<KeyFrameId, Sim3d> after;
-  for (const auto& [id, n] : nodes) after[id] = values[n];
-  // Commit gate: B must now register consistently; otherwise nothing changes.
-  const Map backup = *map;
-  ApplyKeyFrameSimilarities(map, before, after);
-  const std::vector<int> registered = RegisterAnchors(camera, map, options, &result.registrations);
-  if (std::find(registered.begin(), registered.end(), best) == registered.end()) {
-    *map = backup;
-    result.registrations.clear();
-    result.reason = "anchor_inconsistent_after_correction";
-    return result;
-  }
   result.committed = true;
   result.reason = "ok";
   return result;

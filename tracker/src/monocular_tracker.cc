@@ -8,6 +8,7 @@
 #include <set>
 
 #include "monotag/frontend/orb_matcher.h"
+#include "monotag/tracker/interval_closure.h"
 #include "monotag/tracker/map_merging.h"
 
 namespace monotag {
@@ -765,22 +766,20 @@ void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) 
     last_metricisation_reason_ = result.reason;
     if (!map->metric()) return;
   }
-  const ReanchorResult reanchor = TryReanchor(camera_, map, options_.metric);
-  if (reanchor.attempted) {
-    const std::string detail = "anchor " + std::to_string(reanchor.marker) + ": scale " +
-                               std::to_string(reanchor.scale) + " +- " + std::to_string(reanchor.sigma) + ", " +
-                               std::to_string(reanchor.region_keyframes) + " keyframes corrected, " +
-                               std::to_string(reanchor.fixed_keyframes) + " held at the registered anchors";
-    if (reanchor.committed) {
+  const IntervalClosureResult closure = TryIntervalClosure(camera_, map, options_.metric);
+  if (closure.evaluated) {
+    const std::string detail = IntervalClosureDetail(closure);
+    if (!closure.attempted) {
+      events_.push_back({"interval_closure", current.frame, current.timestamp_ns, current_map_, detail});
+    } else if (closure.committed) {
       events_.push_back({"re_anchoring", current.frame, current.timestamp_ns, current_map_, detail});
-      velocity_.translation *= reanchor.scale;
+      velocity_.translation *= closure.scale;
       GlobalBundleAdjustment(camera_, map, options_.local_bundle);
     } else {
-      events_.push_back({"re_anchoring_rolled_back", current.frame, current.timestamp_ns, current_map_,
-                         reanchor.reason + ", " + detail});
+      events_.push_back({"re_anchoring_rolled_back", current.frame, current.timestamp_ns, current_map_, detail});
     }
   }
-  std::vector<std::string> details = reanchor.registrations;
+  std::vector<std::string> details = closure.registrations;
   RegisterAnchors(camera_, map, options_.metric, &details);
   for (const std::string& detail : details)
     events_.push_back({"anchor_registration", current.frame, current.timestamp_ns, current_map_, detail});

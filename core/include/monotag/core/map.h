@@ -58,6 +58,9 @@ struct MarkerLandmark {
   double side_m = 0.0;
   Rigid3d world_from_marker;
   bool registered = false;
+  // First seen apart from every registered anchor (after a marker-free stretch), the marker
+  // waits for its interval closure (the map's scale measured around it) before registering.
+  bool closure_checked = false;
 };
 
 struct KeyFrame {

@@ -50,9 +50,16 @@ struct MetricOptions {
   double seed_max_rotation_disagreement_deg = 2.0;
   double seed_max_direction_disagreement_deg = 20.0;
   int min_map_points_for_orb = 50;
-  // Interval re-anchoring: at a new anchor B of a metric map, the B-region keyframes' scale
-  // (marker-measured travel against map travel) is corrected only when it differs by more
-  // than 3 % and more than 3 standard deviations.
+  // Interval closure at an anchor B first seen apart from the registered ones: B's views
+  // measure the map's scale around B once they span this many keyframes, the translation
+  // and observations of the scale proposal above, and a standard deviation this small (from
+  // the views' corner noise, pooled from their fit RMS but taken as at least the floor).
+  int closure_min_keyframes = 2;
+  double closure_max_sigma = 0.01;
+  double closure_min_corner_sigma_px = 0.1;
+  // Re-anchoring: the B-region scale is corrected over the interval A -> B only when it
+  // differs from 1 by more than 3 % and more than 3 standard deviations (false: measured
+  // and reported, never applied).
   bool reanchoring = true;
   double reanchor_min_discrepancy = 0.03;
   double reanchor_min_sigmas = 3.0;
@@ -118,23 +125,6 @@ struct MetricisationResult {
 };
 MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOptions& options);
 
-// Interval metric consistency (DESIGN.md §5): in a metric map, an unregistered anchor B seen
-// (resolved) from enough keyframes with enough marker-measured travel tells the scale of
-// the map around B. When it disagrees, a Sim(3) essential graph with the keyframes that
-// observe registered anchors fixed (region A) and the B-region keyframes held at the
-// measured scale spreads the correction over the interval between them; committed only if
-// B can then be registered consistently, rolled back otherwise.
-struct ReanchorResult {
-  bool attempted = false;  // the discrepancy passed the 3 % and 3 sigma gate
-  bool committed = false;
-  std::string reason;
-  int marker = -1;
-  double scale = 1.0;  // metres per map unit measured around B
-  double sigma = 0.0;
-  int region_keyframes = 0, fixed_keyframes = 0;
-  std::vector<std::string> registrations;  // anchors registered by the commit check
-};
-ReanchorResult TryReanchor(const Camera& camera, Map* map, const MetricOptions& options);
 
 // Median distance from the camera to the markers of an observation set (for baselines).
 double MedianMarkerDistance(const std::vector<KeyFrameMarker>& markers);

@@ -1,0 +1,160 @@
+// Interval closure on a hand-built metric map: a walk from anchor A (registered) along a
+// marker-free stretch to two new markers at B. The map's keyframes follow the true walk,
+// except that the visual scale of the stretch shrinks to `drift` on the way, and stays so
+// around B. B's views (true, metric) must measure that scale, hold B back from registration
+// until they do, and correct the interval only when the discrepancy passes the gate.
+#include <gtest/gtest.h>
+
+#include "monotag/tracker/anchor_views.h"
+#include "monotag/tracker/interval_closure.h"
+
+namespace monotag {
+namespace {
+
+const Camera kCamera(CameraModelType::kPinhole, 640, 480, {450, 450, 320, 240});
+constexpr double kSide = 0.1;
+
+// Cameras look along world +y (camera x = world x, camera y = world -z); the markers at
+// y = 1 are tilted by 50 degrees from the image plane, as on a desk seen from above (a
+// fronto-parallel marker pins the camera centre down badly across the line of sight).
+Eigen::Quaterniond Facing() {
+  Eigen::Matrix3d world_from_camera;
+  world_from_camera << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  return Eigen::Quaterniond(world_from_camera);
+}
+
+Rigid3d MarkerPose(const Eigen::Vector3d& position) {
+  return Rigid3d(Facing() * Eigen::Quaterniond(Eigen::AngleAxisd(0.87, Eigen::Vector3d::UnitX())), position);
+}
+
+const std::map<int, Rigid3d>& TrueMarkers() {
+  static const std::map<int, Rigid3d> markers = {{0, MarkerPose({0.15, 1.0, 0.0})},
+                                                 {5, MarkerPose({3.55, 1.0, 0.0})},
+                                                 {6, MarkerPose({3.75, 1.1, 0.1})}};
+  return markers;
+}
+
+KeyFrameMarker Observe(const Rigid3d& true_camera_from_world, int id) {
+  KeyFrameMarker o;
+  o.id = id;
+  o.side_m = kSide;
+  o.resolved = true;
+  o.rms_px = 0.02;
+  const Rigid3d camera_from_marker = true_camera_from_world * TrueMarkers().at(id);
+  o.camera_from_marker = {camera_from_marker};
+  const double h = kSide / 2;
+  const Eigen::Vector3d corners[4] = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
+  for (int k = 0; k < 4; ++k) o.corners_px[k] = *kCamera.Project(camera_from_marker * corners[k]);
+  return o;
+}
+
+struct Walk {
+  Map map{MapId(0)};
+  std::vector<Eigen::Vector3d> truth;  // true camera centres, one per keyframe
+  std::vector<KeyFrameId> ids;
+
+  // Keyframes 0-3 see anchor A, 4-12 nothing, the last `b_views` see markers 5 and 6.
+  Walk(double drift, int b_views) {
+    map.SetMetric();
+    MarkerLandmark& a = map.mutable_marker(0);
+    a.id = 0;
+    a.side_m = kSide;
+    a.registered = true;
+    a.world_from_marker = TrueMarkers().at(0);
+    std::vector<double> xs = {0.0, 0.1, 0.2, 0.3};
+    for (int k = 0; k < 9; ++k) xs.push_back(0.6 + 0.3 * k);
+    for (int k = 0; k < b_views; ++k) xs.push_back(3.2 + 0.15 * k);
+    const int first_b = 13;
+    Eigen::Vector3d drifted = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < xs.size(); ++k) {
+      truth.emplace_back(xs[k], 0.0, 0.02 * std::sin(1.7 * k));
+      // The step's scale falls linearly from 1 at A's last view to `drift` at B's first.
+      if (k > 0) {
+        const double progress = std::clamp((static_cast<double>(k) - 3.0) / (first_b - 3.0), 0.0, 1.0);
+        drifted += (1.0 + (drift - 1.0) * progress) * (truth[k] - truth[k - 1]);
+      }
+      const Rigid3d true_camera_from_world = Rigid3d(Facing(), truth[k]).Inverse();
+      KeyFrame kf;
+      kf.frame = FrameId(static_cast<int>(k) * 8);
+      kf.camera_from_world = Rigid3d(Facing(), drifted).Inverse();
+      if (k < 4) kf.markers.push_back(Observe(true_camera_from_world, 0));
+      if (static_cast<int>(k) >= first_b)
+        for (const int id : {5, 6}) kf.markers.push_back(Observe(true_camera_from_world, id));
+      ids.push_back(map.AddKeyFrame(kf));
+      if (k > 0) {
+        map.mutable_keyframe(ids[k]).parent = ids[k - 1];
+        map.mutable_keyframe(ids[k - 1]).children.insert(ids[k]);
+        map.mutable_keyframe(ids[k]).covisibility[ids[k - 1]] = 200;
+        map.mutable_keyframe(ids[k - 1]).covisibility[ids[k]] = 200;
+      }
+    }
+  }
+
+  double CentreError(size_t k) const {
+    return ((map.keyframe(ids[k]).camera_from_world.Inverse().translation) - truth[k]).norm();
+  }
+};
+
+TEST(IntervalClosure, NewAnchorsWaitForTheirClosureBeforeRegistering) {
+  Walk walk(0.9, 3);  // 6 observations: fewer than the 8 a closure needs
+  EXPECT_EQ(AnchorsAwaitingClosure(walk.map), std::set<int>({5, 6}));
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions());
+  EXPECT_FALSE(result.evaluated);
+  EXPECT_EQ(result.reason, "too_few_views");
+  EXPECT_TRUE(RegisterAnchors(kCamera, &walk.map, MetricOptions(), nullptr).empty());
+  EXPECT_FALSE(walk.map.markers().at(5).registered);
+}
+
+TEST(IntervalClosure, ADriftedScaleIsCorrectedOverTheInterval) {
+  Walk walk(0.9, 6);
+  const double error_before = walk.CentreError(walk.ids.size() - 1);
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions());
+  ASSERT_TRUE(result.evaluated) << result.reason;
+  std::printf("%s\nlast centre off by %.1f mm before, %.1f mm after\n", IntervalClosureDetail(result).c_str(),
+              1e3 * error_before, 1e3 * walk.CentreError(walk.ids.size() - 1));
+  EXPECT_NEAR(result.scale, 1.0 / 0.9, 0.005);
+  EXPECT_LT(result.sigma, 0.01);
+  EXPECT_TRUE(result.discrepant);
+  ASSERT_TRUE(result.committed) << result.reason;
+  EXPECT_EQ(result.marker, 5);
+  EXPECT_TRUE(walk.map.markers().at(5).registered);
+  // A stays where it was; B's keyframes come most of the way back to their true places (the
+  // graph spreads the scale change over the stretch, not exactly as it drifted: 230 mm off
+  // before, 28 mm after; the tracker's joint BA then refines with the points and anchors).
+  EXPECT_LT(walk.CentreError(0), 1e-9);
+  EXPECT_GT(error_before, 0.2);
+  EXPECT_LT(walk.CentreError(walk.ids.size() - 1), 0.25 * error_before);
+  EXPECT_LT((walk.map.markers().at(5).world_from_marker.translation - TrueMarkers().at(5).translation).norm(),
+            0.25 * error_before);
+}
+
+TEST(IntervalClosure, AConsistentScaleIsLeftAloneAndReleasesTheAnchor) {
+  Walk walk(0.99, 6);
+  const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions());
+  ASSERT_TRUE(result.evaluated) << result.reason;
+  EXPECT_NEAR(result.scale, 1.0 / 0.99, 0.005);
+  EXPECT_FALSE(result.discrepant);
+  EXPECT_EQ(result.reason, "scale_consistent");
+  EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation, last_before.translation);
+  EXPECT_TRUE(walk.map.markers().at(5).closure_checked);
+  EXPECT_TRUE(AnchorsAwaitingClosure(walk.map).empty());  // 6 shares B's region and its closure
+  EXPECT_EQ(RegisterAnchors(kCamera, &walk.map, MetricOptions(), nullptr), std::vector<int>({5, 6}));
+}
+
+TEST(IntervalClosure, WithReanchoringDisabledTheDiscrepancyIsOnlyReported) {
+  Walk walk(0.9, 6);
+  MetricOptions options;
+  options.reanchoring = false;
+  const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, options);
+  ASSERT_TRUE(result.evaluated) << result.reason;
+  EXPECT_TRUE(result.discrepant);
+  EXPECT_FALSE(result.attempted);
+  EXPECT_EQ(result.reason, "reanchoring_disabled");
+  EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation, last_before.translation);
+  EXPECT_TRUE(walk.map.markers().at(5).closure_checked);
+}
+
+}  // namespace
+}  // namespace monotag

@@ -1,0 +1,43 @@
+#pragma once
+// Interval metric consistency (DESIGN.md §5). An anchor B first seen apart from every
+// registered anchor of a metric map was reached through a marker-free stretch, where the
+// visual scale may have drifted; registering B at once would bury that drift in the
+// marker factors. B is therefore held until its own views measure the map's scale around
+// it (marker-measured camera travel against map travel, with a standard deviation from
+// the corner noise). A scale that differs from 1 by more than 3 % and 3 sigma is corrected
+// over the interval A -> B by a Sim(3) essential graph (region A, the keyframes that see
+// registered anchors, fixed; the B-region keyframes held at the measured scale), committed
+// only if B then registers consistently. Either way B is released to registration.
+
+#include <string>
+#include <vector>
+
+#include "monotag/core/camera.h"
+#include "monotag/core/map.h"
+#include "monotag/tracker/marker_tracking.h"
+
+namespace monotag {
+
+struct IntervalClosureResult {
+  bool evaluated = false;  // the closure gates passed: `scale` and `sigma` are measured
+  bool discrepant = false; // beyond 3 % and 3 sigma
+  bool attempted = false;  // discrepant with re-anchoring enabled: the correction was tried
+  bool committed = false;
+  std::string reason;
+  int marker = -1;
+  int keyframes = 0, observations = 0;
+  double translation_m = 0.0;  // the largest marker-measured travel between B's views
+  double scale = 1.0;          // metres per map unit around B
+  double sigma = 0.0;
+  int region_keyframes = 0, fixed_keyframes = 0;
+  std::vector<std::string> registrations;  // anchors registered by the commit check
+};
+
+// Evaluates the best-observed anchor awaiting closure, if any (the tracker calls it after
+// every keyframe of a metric map, before registering anchors).
+IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options);
+
+// One line for events.jsonl: the anchor, its views, the scale with its sigma, the decision.
+std::string IntervalClosureDetail(const IntervalClosureResult& result);
+
+}  // namespace monotag

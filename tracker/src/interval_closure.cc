@@ -1,0 +1,197 @@
+#include "monotag/tracker/interval_closure.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "monotag/backend/pose_graph.h"
+#include "monotag/frontend/marker_admission.h"
+#include "monotag/tracker/anchor_views.h"
+#include "monotag/tracker/map_correction.h"
+
+namespace monotag {
+namespace {
+
+// Corner noise of B's views, pooled from their fitted-square RMS (8 residuals, a 6-dof
+// pose: the RMS sees 2 of every 8 degrees of freedom), never below `floor_px`.
+double PooledCornerSigma(const std::vector<AnchorView>& views, double floor_px) {
+  double squared = 0.0;
+  for (const AnchorView& v : views) squared += v.observation->rms_px * v.observation->rms_px;
+  return std::max(floor_px, std::sqrt(squared / views.size() * 8.0 / 2.0));
+}
+
+// Standard deviation of the fitted scale: from the corner noise propagated through each
+// view's marker pose to its camera centre (the map's relative poses are far more precise),
+// and from the fit's residuals when there are enough views to estimate them; the larger.
+double ScaleSigma(const Camera& camera, const std::vector<AnchorView>& views, const Sim3d& marker_from_map,
+                  double corner_sigma_px) {
+  Eigen::Vector3d mean_map = Eigen::Vector3d::Zero(), mean_marker = Eigen::Vector3d::Zero();
+  for (const AnchorView& v : views) {
+    mean_map += v.centre_map / static_cast<double>(views.size());
+    mean_marker += v.centre_marker / static_cast<double>(views.size());
+  }
+  double spread = 0.0, propagated = 0.0, squared_residuals = 0.0;
+  for (const AnchorView& v : views) {
+    const Eigen::Vector3d direction = marker_from_map.rotation * (v.centre_map - mean_map);
+    spread += direction.squaredNorm();
+    // The camera centre in the marker's frame is -R^T t; a left perturbation [rho, phi] of
+    // camera_from_marker moves it by -R^T rho to first order.
+    const Rigid3d& camera_from_marker = v.observation->camera_from_marker[0];
+    const Eigen::Matrix3d rotation = camera_from_marker.rotation.toRotationMatrix();
+    const Matrix6d pose_covariance =
+        MarkerPoseCovariance(camera, camera_from_marker, v.observation->side_m, corner_sigma_px);
+    const Eigen::Matrix3d centre_covariance = rotation.transpose() * pose_covariance.topLeftCorner<3, 3>() * rotation;
+    propagated += direction.dot(centre_covariance * direction);
+    const Eigen::Vector3d predicted = marker_from_map.scale() * direction + mean_marker;
+    squared_residuals += (predicted - v.centre_marker).squaredNorm();
+  }
+  if (!(spread > 0)) return std::numeric_limits<double>::infinity();
+  double sigma = std::sqrt(propagated) / spread;
+  const int dof = 3 * static_cast<int>(views.size()) - 7;  // a similarity has 7
+  if (dof > 0) sigma = std::max(sigma, std::sqrt(squared_residuals / dof / spread));
+  return sigma;
+}
+
+// Closure-checks `marker` and the awaiting markers seen with it: one closure measures the
+// scale of the region they share.
+void ReleaseRegion(Map* map, int marker, const std::set<int>& awaiting) {
+  std::set<int> region = {marker};
+  for (const auto& [id, kf] : map->keyframes()) {
+    const bool sees = std::any_of(kf.markers.begin(), kf.markers.end(), [&](const KeyFrameMarker& m) { return m.id == marker; });
+    if (!sees) continue;
+    for (const KeyFrameMarker& m : kf.markers)
+      if (awaiting.count(m.id)) region.insert(m.id);
+  }
+  for (const int id : region) map->mutable_marker(id).closure_checked = true;
+}
+
+}  // namespace
+
+IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options) {
+  IntervalClosureResult result;
+  result.reason = "no_anchor_awaiting_closure";
+  if (!map->metric()) return result;
+  const std::set<int> awaiting = AnchorsAwaitingClosure(*map);
+  if (awaiting.empty()) return result;
+  const std::map<int, std::vector<AnchorView>> all_views = AnchorViews(*map, nullptr, nullptr);
+  int best = -1;
+  for (const int id : awaiting) {
+    const auto it = all_views.find(id);
+    if (it == all_views.end()) continue;
+    result.observations += static_cast<int>(it->second.size());
+    if (best < 0 || it->second.size() > all_views.at(best).size()) best = id;
+  }
+  if (best < 0) {
+    result.reason = "no_resolved_view";
+    return result;
+  }
+  const std::vector<AnchorView>& views = all_views.at(best);
+  result.marker = best;
+  result.keyframes = static_cast<int>(views.size());
+  for (const AnchorView& a : views)
+    for (const AnchorView& b : views)
+      result.translation_m = std::max(result.translation_m, (a.centre_marker - b.centre_marker).norm());
+  if (result.keyframes < options.closure_min_keyframes || result.observations < options.scale_min_observations) {
+    result.reason = "too_few_views";
+    return result;
+  }
+  if (result.translation_m < options.scale_min_translation_m) {
+    result.reason = "too_little_marker_translation";
+    return result;
+  }
+  const std::optional<Sim3d> fitted = FitSimilarity(views);
+  if (!fitted) {
+    result.reason = "degenerate_alignment";
+    return result;
+  }
+  result.scale = fitted->scale();
+  result.sigma = ScaleSigma(camera, views, *fitted, PooledCornerSigma(views, options.closure_min_corner_sigma_px));
+  if (!(result.sigma <= options.closure_max_sigma)) {
+    result.reason = "scale_too_uncertain";
+    return result;
+  }
+  result.evaluated = true;
+  const double discrepancy = std::abs(result.scale - 1.0);
+  result.discrepant =
+      discrepancy > options.reanchor_min_discrepancy && discrepancy > options.reanchor_min_sigmas * result.sigma;
+  if (!result.discrepant || !options.reanchoring) {
+    ReleaseRegion(map, best, awaiting);
+    result.reason = result.discrepant ? "reanchoring_disabled" : "scale_consistent";
+    return result;
+  }
+  result.attempted = true;
+  // Region B: every keyframe since B was first seen, held at the measured scale. Region A:
+  // the earlier keyframes that see registered anchors, fixed.
+  KeyFrameId first_b = views.front().keyframe;
+  for (const AnchorView& v : views) first_b = std::min(first_b, v.keyframe);
+  const std::map<KeyFrameId, int> nodes = KeyFrameNodes(*map);
+  std::map<KeyFrameId, Sim3d> before;
+  for (const auto& [id, kf] : map->keyframes()) before[id] = Sim3d(kf.camera_from_world);
+  std::vector<Sim3d> values(nodes.size());
+  std::vector<bool> fixed(nodes.size(), false), held(nodes.size(), false);
+  for (const auto& [id, kf] : map->keyframes()) {
+    const int n = nodes.at(id);
+    values[n] = before[id];
+    if (!(id < first_b)) {
+      values[n].log_scale = -std::log(result.scale);  // camera units become metres
+      held[n] = true;
+      ++result.region_keyframes;
+      continue;
+    }
+    const bool sees_anchor = std::any_of(kf.markers.begin(), kf.markers.end(), [&](const KeyFrameMarker& m) {
+      const auto it = map->markers().find(m.id);
+      return m.weight >= 1.0 && it != map->markers().end() && it->second.registered;
+    });
+    fixed[n] = sees_anchor;
+    result.fixed_keyframes += sees_anchor;
+  }
+  if (result.fixed_keyframes == 0) {
+    result.reason = "no_anchor_region";
+    return result;
+  }
+  std::vector<PoseGraphEdge> edges;
+  std::set<std::pair<KeyFrameId, KeyFrameId>> inserted;
+  AddEssentialEdges(*map, nodes, before, 100, &inserted, &edges);
+  PoseGraphOptions graph;
+  graph.max_iterations = 100;
+  if (!SolvePoseGraph(&values, fixed, edges, graph, &held).usable) {
+    result.reason = "graph_failed";
+    return result;
+  }
+  std::map<KeyFrameId, Sim3d> after;
+  for (const auto& [id, n] : nodes) after[id] = values[n];
+  // Commit gate: B must now register consistently; otherwise nothing changes.
+  const Map backup = *map;
+  ApplyKeyFrameSimilarities(map, before, after);
+  ReleaseRegion(map, best, awaiting);
+  const std::vector<int> registered = RegisterAnchors(camera, map, options, &result.registrations);
+  if (std::find(registered.begin(), registered.end(), best) == registered.end()) {
+    *map = backup;
+    ReleaseRegion(map, best, awaiting);  // to the ordinary registration checks
+    result.registrations.clear();
+    result.reason = "anchor_inconsistent_after_correction";
+    return result;
+  }
+  result.committed = true;
+  result.reason = "ok";
+  return result;
+}
+
+
+std::string IntervalClosureDetail(const IntervalClosureResult& result) {
+  std::ostringstream out;
+  out.precision(6);
+  out << "anchor " << result.marker << ": " << result.keyframes << " keyframes, " << result.observations
+      << " observations, travel " << result.translation_m << " m, scale " << result.scale << " +- " << result.sigma
+      << ", " << result.reason;
+  if (result.attempted)
+    out << ", " << result.region_keyframes << " keyframes corrected, " << result.fixed_keyframes
+        << " held at the registered anchors";
+  return out.str();
+}
+
+}  // namespace monotag
