@@ -175,6 +175,48 @@ TEST(FullRun, AnchorsWithoutVisualScaleStartATransitionMap) {
   EXPECT_EQ(ReadJson(out / "summary.json")["num_maps"], 2);  // the arbitrary map is kept
 }
 
+// The scale measured by an interval closure event ("... scale S +- SIGMA, reason ...").
+double ClosureScale(const nlohmann::json& event) {
+  const std::string detail = event["detail"];
+  const size_t at = detail.find("scale ");
+  return at == std::string::npos ? 0.0 : std::stod(detail.substr(at + 6));
+}
+
+// Issue 5: the low-parallax walk from A to B drifts in scale; the interval closure at B
+// measures it, re-anchoring corrects it, and the same run without re-anchoring (closure
+// measured and reported, never applied) ends with a larger error.
+TEST(FullRun, LowParallaxWalkIsReanchoredAtTheSecondStation) {
+  const fs::path rec = Temp("lowparallax_rec");
+  ASSERT_EQ(Monotag("synth --scenario two_stations_low_parallax --frames 345 --out " + rec.string() + " --force"), 0);
+  std::map<std::string, eval::MapReport> maps;
+  std::map<std::string, double> scales;
+  for (const std::string mode : {"on", "off"}) {
+    const fs::path out = Temp("lowparallax_" + mode);
+    ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force" +
+                      (mode == "off" ? " --set metric.reanchoring=false" : "")),
+              0);
+    for (const auto& e : ReadLines(out / "events.jsonl")) {
+      if (mode == "on") {
+        EXPECT_NE(e["type"], "interval_closure") << "the drift at B passes the gate";
+      } else {
+        EXPECT_NE(e["type"], "re_anchoring");
+      }
+      if (e["type"] == (mode == "on" ? "re_anchoring" : "interval_closure")) scales[mode] = ClosureScale(e);
+    }
+    const eval::EvalReport report =
+        eval::Evaluate(eval::ReadEstimate(out.string()), ReadTumTrajectory((rec / "gt" / "camera.tum").string()), {});
+    ASSERT_EQ(report.maps.size(), 1u);
+    maps[mode] = report.maps[0];
+  }
+  std::printf("low-parallax walk: scale at B %.4f; SE(3) ATE %.2f mm with re-anchoring, %.2f mm without\n",
+              scales["on"], maps["on"].ate_rmse_m * 1000, maps["off"].ate_rmse_m * 1000);
+  EXPECT_GT(scales["on"], 1.03);
+  EXPECT_DOUBLE_EQ(scales["on"], scales["off"]);  // the same measurement, applied or not
+  EXPECT_GE(maps["on"].frames, 340);
+  EXPECT_LT(maps["on"].ate_rmse_m, maps["off"].ate_rmse_m);
+  EXPECT_LE(maps["on"].ate_rmse_m, 0.01);
+}
+
 TEST(FullRun, NoMarkersPublishesNothingAndSaysWhy) {
   const fs::path rec = Temp("nomarkers_rec"), out = Temp("nomarkers_out");
   ASSERT_EQ(Monotag("synth --scenario no_markers --frames 40 --out " + rec.string() + " --force"), 0);

@@ -205,14 +205,15 @@ Scene TwoStations(uint32_t seed) {
 }
 
 // two_stations' room and stations, but the walk from A to B looks straight ahead at the far
-// east wall, and the ceiling and the south and west walls are flat: forward motion towards
-// a wall 3-7 m away has little parallax, the case where the visual scale may drift on the
-// way and re-anchoring at B must correct it. Ends at B.
+// east wall, and the floor, the ceiling and the south and west walls are flat: forward
+// motion towards a wall 3-7 m away has little parallax, the case where the visual scale
+// drifts on the way (about 5 % by B) and re-anchoring at B must correct it. Ends at B.
 Scene TwoStationsLowParallax(uint32_t seed) {
   Scene scene = TwoStations(seed);
   scene.name = "two_stations_low_parallax";
   for (SurfaceSpec& surface : scene.surfaces)
-    if (surface.name == "ceiling" || surface.name == "wall_south" || surface.name == "wall_west")
+    if (surface.name == "floor" || surface.name == "ceiling" || surface.name == "wall_south" ||
+        surface.name == "wall_west")
       surface.texture.type = "flat";
   scene.camera_path = FromStationA({
       Waypoint(5.5, Eigen::Vector3d(1.2, 1.1, 1.5), Eigen::Vector3d(7.5, 0.9, 1.4)),
