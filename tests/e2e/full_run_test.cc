@@ -339,7 +339,8 @@ TEST(FullRun, BadConfigIsRefusedAndNothingIsOverwritten) {
                                 "tracker.anchor_merge_min_keyframes=0", "tracker.merge_max_anchor_disagreement_m=-1",
                                 "tracker.marker_loop_min_correction_m=-0.1", "metric.anchor_override_max_gap_s=-1",
                                 "metric.closure_min_keyframes=1", "metric.closure_max_sigma=0",
-                                "metric.closure_min_corner_sigma_px=-1",
+                                "metric.closure_min_corner_sigma_px=-1", "metric.reanchor_min_depth_ratio=1.2",
+                                "metric.reanchor_min_positive_depth=2", "metric.reanchor_rms_ceiling_px=0",
                                 "marker_map.subset_veto_jump_m=0", "marker_map.subset_veto_min_unexplained=0",
                                 "output.nonsense=true", "output.arbitrary_scale=7"}) {
     const fs::path out = Temp("bad_set_out");

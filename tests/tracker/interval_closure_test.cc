@@ -98,7 +98,7 @@ struct Walk {
 TEST(IntervalClosure, NewAnchorsWaitForTheirClosureBeforeRegistering) {
   Walk walk(0.9, 3);  // 6 observations: fewer than the 8 a closure needs
   EXPECT_EQ(AnchorsAwaitingClosure(walk.map), std::set<int>({5, 6}));
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions());
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
   EXPECT_FALSE(result.evaluated);
   EXPECT_EQ(result.reason, "too_few_views");
   EXPECT_TRUE(RegisterAnchors(kCamera, &walk.map, MetricOptions(), nullptr).empty());
@@ -108,7 +108,7 @@ TEST(IntervalClosure, NewAnchorsWaitForTheirClosureBeforeRegistering) {
 TEST(IntervalClosure, ADriftedScaleIsCorrectedOverTheInterval) {
   Walk walk(0.9, 6);
   const double error_before = walk.CentreError(walk.ids.size() - 1);
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions());
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
   ASSERT_TRUE(result.evaluated) << result.reason;
   std::printf("%s\nlast centre off by %.1f mm before, %.1f mm after\n", IntervalClosureDetail(result).c_str(),
               1e3 * error_before, 1e3 * walk.CentreError(walk.ids.size() - 1));
@@ -131,7 +131,7 @@ TEST(IntervalClosure, ADriftedScaleIsCorrectedOverTheInterval) {
 TEST(IntervalClosure, AConsistentScaleIsLeftAloneAndReleasesTheAnchor) {
   Walk walk(0.99, 6);
   const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions());
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
   ASSERT_TRUE(result.evaluated) << result.reason;
   EXPECT_NEAR(result.scale, 1.0 / 0.99, 0.005);
   EXPECT_FALSE(result.discrepant);
@@ -147,13 +147,41 @@ TEST(IntervalClosure, WithReanchoringDisabledTheDiscrepancyIsOnlyReported) {
   MetricOptions options;
   options.reanchoring = false;
   const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, options);
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, options, LocalBundleOptions());
   ASSERT_TRUE(result.evaluated) << result.reason;
   EXPECT_TRUE(result.discrepant);
   EXPECT_FALSE(result.attempted);
   EXPECT_EQ(result.reason, "reanchoring_disabled");
   EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation, last_before.translation);
   EXPECT_TRUE(walk.map.markers().at(5).closure_checked);
+}
+
+// The commit gates of DESIGN.md §5 on measured backgrounds: each refuses on its own.
+TEST(IntervalClosure, CommitGatesRefuseWhatTheCorrectionBreaks) {
+  const MetricOptions options;
+  BackgroundFit before;
+  before.observations = 1000;
+  before.rms_px = 1.0;
+  before.region_median_depth = 2.0;
+  BackgroundFit after = before;
+  after.region_median_depth = 2.1;
+  EXPECT_EQ(ReanchorGateFailure(before, after, options), "");
+  after.region_median_depth = 2.6;  // x 1.3
+  EXPECT_EQ(ReanchorGateFailure(before, after, options), "depth_ratio");
+  after.region_median_depth = 1.5;  // x 0.75
+  EXPECT_EQ(ReanchorGateFailure(before, after, options), "depth_ratio");
+  after = before;
+  after.positive_fraction = 0.97;
+  EXPECT_EQ(ReanchorGateFailure(before, after, options), "negative_depth");
+  after = before;
+  after.rms_px = 1.6;
+  EXPECT_EQ(ReanchorGateFailure(before, after, options), "background_rms");
+  before.rms_px = 2.8;
+  after.rms_px = 3.1;  // within + 0.5 px, but above the 3 px ceiling it was under
+  EXPECT_EQ(ReanchorGateFailure(before, after, options), "background_rms");
+  before.rms_px = 3.4;
+  after.rms_px = 3.6;
+  EXPECT_EQ(ReanchorGateFailure(before, after, options), "");
 }
 
 }  // namespace

@@ -158,6 +158,11 @@ nlohmann::json MetricJson(const MetricOptions& m) {
           {"reanchoring", m.reanchoring},
           {"reanchor_min_discrepancy", m.reanchor_min_discrepancy},
           {"reanchor_min_sigmas", m.reanchor_min_sigmas},
+          {"reanchor_min_depth_ratio", m.reanchor_min_depth_ratio},
+          {"reanchor_max_depth_ratio", m.reanchor_max_depth_ratio},
+          {"reanchor_min_positive_depth", m.reanchor_min_positive_depth},
+          {"reanchor_max_rms_increase_px", m.reanchor_max_rms_increase_px},
+          {"reanchor_rms_ceiling_px", m.reanchor_rms_ceiling_px},
           {"transition_map_after_s", m.transition_map_after_s}};
 }
 
@@ -192,6 +197,11 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   f.Get("reanchoring", &m->reanchoring);
   f.Get("reanchor_min_discrepancy", &m->reanchor_min_discrepancy);
   f.Get("reanchor_min_sigmas", &m->reanchor_min_sigmas);
+  f.Get("reanchor_min_depth_ratio", &m->reanchor_min_depth_ratio);
+  f.Get("reanchor_max_depth_ratio", &m->reanchor_max_depth_ratio);
+  f.Get("reanchor_min_positive_depth", &m->reanchor_min_positive_depth);
+  f.Get("reanchor_max_rms_increase_px", &m->reanchor_max_rms_increase_px);
+  f.Get("reanchor_rms_ceiling_px", &m->reanchor_rms_ceiling_px);
   f.Get("transition_map_after_s", &m->transition_map_after_s);
   f.Finish();
   if (!(m->marker_sigma_px > 0) || !(m->marker_huber_px > 0) || !(m->max_marker_rms_px > 0))
@@ -204,6 +214,12 @@ void ReadMetric(const nlohmann::json& json, MetricOptions* m) {
   if (m->closure_min_keyframes < 2) throw ConfigError("metric.closure_min_keyframes must be >= 2");
   if (!(m->closure_max_sigma > 0) || !(m->closure_min_corner_sigma_px > 0))
     throw ConfigError("metric: closure_max_sigma and closure_min_corner_sigma_px must be positive");
+  if (!(m->reanchor_min_depth_ratio > 0 && m->reanchor_min_depth_ratio <= 1 && m->reanchor_max_depth_ratio >= 1))
+    throw ConfigError("metric: reanchor_min_depth_ratio must be in (0, 1] and reanchor_max_depth_ratio >= 1");
+  if (!(m->reanchor_min_positive_depth >= 0 && m->reanchor_min_positive_depth <= 1))
+    throw ConfigError("metric.reanchor_min_positive_depth must be in [0, 1]");
+  if (!(m->reanchor_max_rms_increase_px >= 0) || !(m->reanchor_rms_ceiling_px > 0))
+    throw ConfigError("metric: reanchor_max_rms_increase_px must be >= 0 and reanchor_rms_ceiling_px positive");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "monotag/backend/pose_graph.h"
 #include "monotag/frontend/marker_admission.h"
 #include "monotag/tracker/anchor_views.h"
+#include "monotag/tracker/local_mapping.h"
 #include "monotag/tracker/map_correction.h"
 
 namespace monotag {
@@ -69,9 +70,53 @@ void ReleaseRegion(Map* map, int marker, const std::set<int>& awaiting) {
   for (const int id : region) map->mutable_marker(id).closure_checked = true;
 }
 
+// The ORB background of the map (every keyframe's point observations) and the median
+// depth of the points the B region (keyframes from `first_b` on) sees.
+BackgroundFit MeasureBackground(const Camera& camera, const Map& map, KeyFrameId first_b) {
+  BackgroundFit fit;
+  double squared = 0.0;
+  int positive = 0, projected = 0;
+  std::vector<double> region_depths;
+  for (const auto& [id, kf] : map.keyframes()) {
+    for (size_t i = 0; i < kf.point_of_keypoint.size(); ++i) {
+      if (!kf.point_of_keypoint[i].valid()) continue;
+      const Eigen::Vector3d in_camera = kf.camera_from_world * map.map_point(kf.point_of_keypoint[i]).position_world;
+      ++fit.observations;
+      if (in_camera.z() <= 0) continue;
+      ++positive;
+      if (!(id < first_b)) region_depths.push_back(in_camera.z());
+      const auto pixel = camera.Project(in_camera);
+      if (!pixel) continue;
+      squared += (*pixel - kf.keypoints[i].pixel).squaredNorm();
+      ++projected;
+    }
+  }
+  if (fit.observations > 0) fit.positive_fraction = static_cast<double>(positive) / fit.observations;
+  if (projected > 0) fit.rms_px = std::sqrt(squared / projected);
+  if (!region_depths.empty()) {
+    std::nth_element(region_depths.begin(), region_depths.begin() + region_depths.size() / 2, region_depths.end());
+    fit.region_median_depth = region_depths[region_depths.size() / 2];
+  }
+  return fit;
+}
+
 }  // namespace
 
-IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options) {
+std::string ReanchorGateFailure(const BackgroundFit& before, const BackgroundFit& after, const MetricOptions& options) {
+  if (before.region_median_depth > 0 && after.region_median_depth > 0) {
+    const double ratio = after.region_median_depth / before.region_median_depth;
+    if (ratio < options.reanchor_min_depth_ratio || ratio > options.reanchor_max_depth_ratio) return "depth_ratio";
+  }
+  if (after.observations > 0 && after.positive_fraction < options.reanchor_min_positive_depth)
+    return "negative_depth";
+  if (after.rms_px > before.rms_px + options.reanchor_max_rms_increase_px) return "background_rms";
+  if (before.rms_px <= options.reanchor_rms_ceiling_px && after.rms_px > options.reanchor_rms_ceiling_px)
+    return "background_rms";
+  return "";
+}
+
+IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options,
+                                         const LocalBundleOptions& bundle) {
   IntervalClosureResult result;
   result.reason = "no_anchor_awaiting_closure";
   if (!map->metric()) return result;
@@ -149,38 +194,45 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
     fixed[n] = sees_anchor;
     result.fixed_keyframes += sees_anchor;
   }
-  if (result.fixed_keyframes == 0) {
-    result.reason = "no_anchor_region";
+  // Every way out of an attempt releases B's markers to the ordinary registration checks:
+  // a closure is tried once.
+  auto refuse = [&](const std::string& reason) {
+    ReleaseRegion(map, best, awaiting);
+    result.registrations.clear();
+    result.reason = reason;
     return result;
-  }
+  };
+  if (result.fixed_keyframes == 0) return refuse("no_anchor_region");
   std::vector<PoseGraphEdge> edges;
   std::set<std::pair<KeyFrameId, KeyFrameId>> inserted;
   AddEssentialEdges(*map, nodes, before, 100, &inserted, &edges);
   PoseGraphOptions graph;
   graph.max_iterations = 100;
-  if (!SolvePoseGraph(&values, fixed, edges, graph, &held).usable) {
-    result.reason = "graph_failed";
-    return result;
-  }
+  if (!SolvePoseGraph(&values, fixed, edges, graph, &held).usable) return refuse("graph_failed");
   std::map<KeyFrameId, Sim3d> after;
   for (const auto& [id, n] : nodes) after[id] = values[n];
-  // Commit gate: B must now register consistently; otherwise nothing changes.
+  // Apply, register B, then the joint bundle adjustment; the commit gates of DESIGN.md §5
+  // compare the background before and after, and anything short of them restores the map.
   const Map backup = *map;
+  const BackgroundFit fit_before = MeasureBackground(camera, *map, first_b);
   ApplyKeyFrameSimilarities(map, before, after);
   ReleaseRegion(map, best, awaiting);
   const std::vector<int> registered = RegisterAnchors(camera, map, options, &result.registrations);
   if (std::find(registered.begin(), registered.end(), best) == registered.end()) {
     *map = backup;
-    ReleaseRegion(map, best, awaiting);  // to the ordinary registration checks
-    result.registrations.clear();
-    result.reason = "anchor_inconsistent_after_correction";
-    return result;
+    return refuse("anchor_inconsistent_after_correction");
+  }
+  GlobalBundleAdjustment(camera, map, bundle);
+  const BackgroundFit fit_after = MeasureBackground(camera, *map, first_b);
+  const std::string gate = ReanchorGateFailure(fit_before, fit_after, options);
+  if (!gate.empty()) {
+    *map = backup;
+    return refuse(gate);
   }
   result.committed = true;
   result.reason = "ok";
   return result;
 }
-
 
 std::string IntervalClosureDetail(const IntervalClosureResult& result) {
   std::ostringstream out;

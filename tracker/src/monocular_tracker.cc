@@ -766,7 +766,7 @@ void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) 
     last_metricisation_reason_ = result.reason;
     if (!map->metric()) return;
   }
-  const IntervalClosureResult closure = TryIntervalClosure(camera_, map, options_.metric);
+  const IntervalClosureResult closure = TryIntervalClosure(camera_, map, options_.metric, options_.local_bundle);
   if (closure.evaluated) {
     const std::string detail = IntervalClosureDetail(closure);
     if (!closure.attempted) {
@@ -774,7 +774,6 @@ void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) 
     } else if (closure.committed) {
       events_.push_back({"re_anchoring", current.frame, current.timestamp_ns, current_map_, detail});
       velocity_.translation *= closure.scale;
-      GlobalBundleAdjustment(camera_, map, options_.local_bundle);
     } else {
       events_.push_back({"re_anchoring_rolled_back", current.frame, current.timestamp_ns, current_map_, detail});
     }

@@ -6,14 +6,17 @@
 // it (marker-measured camera travel against map travel, with a standard deviation from
 // the corner noise). A scale that differs from 1 by more than 3 % and 3 sigma is corrected
 // over the interval A -> B by a Sim(3) essential graph (region A, the keyframes that see
-// registered anchors, fixed; the B-region keyframes held at the measured scale), committed
-// only if B then registers consistently. Either way B is released to registration.
+// registered anchors, fixed; the B-region keyframes held at the measured scale), then a
+// joint bundle adjustment, committed only if B registers consistently and the commit gates
+// hold (B-region depth ratio, positive depth, background reprojection RMS); otherwise the
+// map is restored. Either way B's markers are then released to registration.
 
 #include <string>
 #include <vector>
 
 #include "monotag/core/camera.h"
 #include "monotag/core/map.h"
+#include "monotag/tracker/local_mapping.h"
 #include "monotag/tracker/marker_tracking.h"
 
 namespace monotag {
@@ -34,8 +37,24 @@ struct IntervalClosureResult {
 };
 
 // Evaluates the best-observed anchor awaiting closure, if any (the tracker calls it after
-// every keyframe of a metric map, before registering anchors).
-IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options);
+// every keyframe of a metric map, before registering anchors). `bundle` configures the
+// joint bundle adjustment of a correction.
+IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options,
+                                         const LocalBundleOptions& bundle);
+
+// What the commit gates compare: the ORB observations of every keyframe, their fraction in
+// front of the camera and their reprojection RMS, and the median depth of the points the
+// B region sees (its ratio after / before bounds the correction).
+struct BackgroundFit {
+  int observations = 0;
+  double positive_fraction = 1.0;
+  double rms_px = 0.0;
+  double region_median_depth = 0.0;
+};
+
+// The first commit gate a correction fails ("depth_ratio", "negative_depth",
+// "background_rms"), or empty when it passes them all.
+std::string ReanchorGateFailure(const BackgroundFit& before, const BackgroundFit& after, const MetricOptions& options);
 
 // One line for events.jsonl: the anchor, its views, the scale with its sigma, the decision.
 std::string IntervalClosureDetail(const IntervalClosureResult& result);

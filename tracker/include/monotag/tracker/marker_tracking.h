@@ -63,6 +63,15 @@ struct MetricOptions {
   bool reanchoring = true;
   double reanchor_min_discrepancy = 0.03;
   double reanchor_min_sigmas = 3.0;
+  // Commit gates of a correction (after its joint bundle adjustment): the B region's median
+  // point depth changes by a ratio within these bounds, this fraction of the observations
+  // stays in front of the cameras, and the background reprojection RMS grows by at most
+  // this much (and stays under the ceiling when it was under it).
+  double reanchor_min_depth_ratio = 0.8;
+  double reanchor_max_depth_ratio = 1.25;
+  double reanchor_min_positive_depth = 0.98;
+  double reanchor_max_rms_increase_px = 0.5;
+  double reanchor_rms_ceiling_px = 3.0;
   // Transition map: strong anchor evidence this long in an arbitrary-scale map that still
   // cannot be metricised starts a separate marker-seeded map (the arbitrary one is kept).
   double transition_map_after_s = 2.0;
