@@ -334,6 +334,7 @@ TEST(FullRun, BadConfigIsRefusedAndNothingIsOverwritten) {
   const fs::path rec = Temp("bad_rec");
   ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 5 --out " + rec.string() + " --force"), 0);
   for (const std::string set : {"tracker.nonsense=1", "tracker.keyframe_interval=0", "tracker.keyframe_inlier_ratio=1.5",
+                                "tracker.keyframe_min_inliers=-1", "tracker.weak_keyframe_interval=0",
                                 "metric.nonsense=1", "metric.assist_weight=2", "metric.marker_sigma_px=0",
                                 "metric.scale_min_keyframes=1", "metric.transition_map_after_s=0",
                                 "tracker.anchor_merge_min_keyframes=0", "tracker.merge_max_anchor_disagreement_m=-1",

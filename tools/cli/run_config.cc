@@ -69,6 +69,8 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
   return {{"orb_features", t.orb.num_features},
           {"keyframe_interval", t.keyframe_interval},
           {"keyframe_inlier_ratio", t.keyframe_inlier_ratio},
+          {"keyframe_min_inliers", t.keyframe_min_inliers},
+          {"weak_keyframe_interval", t.weak_keyframe_interval},
           {"search_radius_px", t.tracking.search_radius_px},
           {"min_tracking_inliers", t.tracking.min_inliers},
           {"min_parallax_deg", t.triangulation.min_parallax_deg},
@@ -96,6 +98,8 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("orb_features", &t->orb.num_features);
   f.Get("keyframe_interval", &t->keyframe_interval);
   f.Get("keyframe_inlier_ratio", &t->keyframe_inlier_ratio);
+  f.Get("keyframe_min_inliers", &t->keyframe_min_inliers);
+  f.Get("weak_keyframe_interval", &t->weak_keyframe_interval);
   f.Get("search_radius_px", &t->tracking.search_radius_px);
   f.Get("min_tracking_inliers", &t->tracking.min_inliers);
   f.Get("min_parallax_deg", &t->triangulation.min_parallax_deg);
@@ -122,6 +126,8 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
       t->final_bundle_iterations < 0 || !(t->loop.marker_min_correction_m >= 0) || !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
     throw ConfigError("tracker: orb_features >= 100, keyframe_interval >= 1, min_tracking_inliers >= 6, "
                       "search_radius_px > 0, keyframe_inlier_ratio in (0, 1], the rest non-negative");
+  if (t->keyframe_min_inliers < 0 || t->weak_keyframe_interval < 1)
+    throw ConfigError("tracker: keyframe_min_inliers must be >= 0 and weak_keyframe_interval >= 1");
   if (!(t->triangulation.min_baseline_depth_ratio >= 0) || !(t->merge_max_anchor_disagreement_m > 0) ||
       t->anchor_merge.min_keyframes < 1 || !(t->anchor_merge.min_span_s >= 0) || !(t->anchor_merge.max_rms_px > 0))
     throw ConfigError("tracker: min_baseline_depth_ratio >= 0, merge_max_anchor_disagreement_m > 0, "

@@ -431,7 +431,9 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
     need_keyframe = distance > 0 && baseline >= options_.metric.seeded_keyframe_baseline_ratio * distance;
   } else {
     need_keyframe = frames_since_keyframe_ >= options_.keyframe_interval ||
-                    tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_;
+                    tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_ ||
+                    (tracked.inliers < options_.keyframe_min_inliers &&
+                     frames_since_keyframe_ >= options_.weak_keyframe_interval);
   }
   bool triangulate = true;
   if (need_keyframe && seeded && static_cast<int>(map.map_points().size()) < options_.metric.min_map_points_for_orb) {

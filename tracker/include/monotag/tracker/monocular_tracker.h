@@ -36,6 +36,12 @@ struct MonocularTrackerOptions {
   int max_initialization_gap = 40;  // frames between the initialisation reference and now
   int keyframe_interval = 8;        // frames
   double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
+  // Weak tracking (fewer inliers than this) takes a keyframe after `weak_keyframe_interval`
+  // frames: in a fast turn towards unmapped space the map must grow before the old points
+  // leave the view (ORB-SLAM's weak-tracking keyframe rule); not every frame, whose tiny
+  // baselines would triangulate badly.
+  int keyframe_min_inliers = 80;
+  int weak_keyframe_interval = 3;
   int triangulation_neighbours = 6;
   int max_lost_frames = 15;         // then the next initialisation starts a new map
   bool cull_points = true;          // CullRecentMapPoints at every keyframe
