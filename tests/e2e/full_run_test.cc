@@ -183,8 +183,9 @@ double ClosureScale(const nlohmann::json& event) {
 }
 
 // Issue 5: the low-parallax walk from A to B drifts in scale; the interval closure at B
-// measures it, re-anchoring corrects it, and the same run without re-anchoring (closure
-// measured and reported, never applied) ends with a larger error.
+// measures it (the same measurement whether re-anchoring is enabled or not) and re-anchoring
+// corrects it. The final accuracy of the two runs is printed, not compared: after the final
+// bundle adjustment they differ by a few millimetres either way over seeds (RESULTS.md).
 TEST(FullRun, LowParallaxWalkIsReanchoredAtTheSecondStation) {
   const fs::path rec = Temp("lowparallax_rec");
   ASSERT_EQ(Monotag("synth --scenario two_stations_low_parallax --frames 345 --out " + rec.string() + " --force"), 0);
@@ -198,6 +199,7 @@ TEST(FullRun, LowParallaxWalkIsReanchoredAtTheSecondStation) {
     for (const auto& e : ReadLines(out / "events.jsonl")) {
       if (mode == "on") {
         EXPECT_NE(e["type"], "interval_closure") << "the drift at B passes the gate";
+        EXPECT_NE(e["type"], "re_anchoring_rolled_back");
       } else {
         EXPECT_NE(e["type"], "re_anchoring");
       }
@@ -212,9 +214,10 @@ TEST(FullRun, LowParallaxWalkIsReanchoredAtTheSecondStation) {
               scales["on"], maps["on"].ate_rmse_m * 1000, maps["off"].ate_rmse_m * 1000);
   EXPECT_GT(scales["on"], 1.03);
   EXPECT_DOUBLE_EQ(scales["on"], scales["off"]);  // the same measurement, applied or not
-  EXPECT_GE(maps["on"].frames, 340);
-  EXPECT_LT(maps["on"].ate_rmse_m, maps["off"].ate_rmse_m);
-  EXPECT_LE(maps["on"].ate_rmse_m, 0.01);
+  for (const std::string mode : {"on", "off"}) {
+    EXPECT_GE(maps[mode].frames, 340) << mode;
+    EXPECT_LE(maps[mode].ate_rmse_m, 0.01) << mode;
+  }
 }
 
 TEST(FullRun, NoMarkersPublishesNothingAndSaysWhy) {
