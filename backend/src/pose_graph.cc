@@ -1,5 +1,7 @@
 #include "monotag/backend/pose_graph.h"
 
+#include <cmath>
+
 #include <ceres/ceres.h>
 
 #include "monotag/backend/sim3_edge_error.h"
@@ -28,7 +30,7 @@ PoseGraphSummary SolvePoseGraph(std::vector<Sim3d>* camera_from_world, const std
   for (const PoseGraphEdge& e : edges) {
     ceres::LossFunction* loss = e.weight == 1.0 ? nullptr : new ceres::ScaledLoss(nullptr, e.weight, ceres::TAKE_OWNERSHIP);
     problem.AddResidualBlock(Sim3EdgeError::Create(e.i_from_j, options.sigma_rotation, options.sigma_translation,
-                                                   options.sigma_log_scale),
+                                                   options.sigma_log_scale / std::sqrt(e.log_scale_weight)),
                              loss, blocks[e.i].q, blocks[e.i].t, blocks[e.i].s, blocks[e.j].q, blocks[e.j].t,
                              blocks[e.j].s);
     used[e.i] = used[e.j] = true;

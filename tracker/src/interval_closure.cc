@@ -100,6 +100,40 @@ BackgroundFit MeasureBackground(const Camera& camera, const Map& map, KeyFrameId
   return fit;
 }
 
+// How well each edge knows its relative scale: the points both keyframes see, times the
+// squared parallax between them (baseline over the points' median depth), relative to the
+// median edge. Monocular scale drifts where this is small, so that is where a correction
+// should go.
+void WeighScaleByParallax(const Map& map, const std::map<KeyFrameId, int>& nodes, std::vector<PoseGraphEdge>* edges) {
+  std::vector<KeyFrameId> id_of(nodes.size());
+  for (const auto& [id, n] : nodes) id_of[n] = id;
+  std::vector<double> information;
+  for (const PoseGraphEdge& e : *edges) {
+    const KeyFrame& a = map.keyframe(id_of[e.i]);
+    const KeyFrame& b = map.keyframe(id_of[e.j]);
+    std::vector<double> depths;
+    for (const MapPointId p : a.point_of_keypoint) {
+      if (!p.valid() || !map.map_point(p).observations.count(b.id)) continue;
+      depths.push_back((a.camera_from_world * map.map_point(p).position_world).z());
+    }
+    double info = 0.0;
+    if (!depths.empty()) {
+      std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+      const double depth = depths[depths.size() / 2];
+      const double baseline =
+          (a.camera_from_world.Inverse().translation - b.camera_from_world.Inverse().translation).norm();
+      if (depth > 0) info = static_cast<double>(depths.size()) * (baseline / depth) * (baseline / depth);
+    }
+    information.push_back(info);
+  }
+  std::vector<double> sorted = information;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
+  if (!(median > 0)) return;
+  for (size_t k = 0; k < edges->size(); ++k)
+    (*edges)[k].log_scale_weight = std::clamp(information[k] / median, 1e-3, 1e3);
+}
+
 }  // namespace
 
 std::string ReanchorGateFailure(const BackgroundFit& before, const BackgroundFit& after, const MetricOptions& options) {
@@ -155,7 +189,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
   }
   result.scale = fitted->scale();
   result.sigma = ScaleSigma(camera, views, *fitted, PooledCornerSigma(views, options.closure_min_corner_sigma_px));
-  if (!(result.sigma <= options.closure_max_sigma)) {
+  if (!(result.sigma <= options.closure_max_sigma * result.scale)) {  // a relative uncertainty
     result.reason = "scale_too_uncertain";
     return result;
   }
@@ -206,6 +240,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
   std::vector<PoseGraphEdge> edges;
   std::set<std::pair<KeyFrameId, KeyFrameId>> inserted;
   AddEssentialEdges(*map, nodes, before, 100, &inserted, &edges);
+  WeighScaleByParallax(*map, nodes, &edges);
   PoseGraphOptions graph;
   graph.max_iterations = 100;
   if (!SolvePoseGraph(&values, fixed, edges, graph, &held).usable) return refuse("graph_failed");

@@ -14,6 +14,7 @@ struct PoseGraphEdge {
   int i = 0, j = 0;
   Sim3d i_from_j;
   double weight = 1.0;
+  double log_scale_weight = 1.0;  // the relative scale's own information, on top of `weight`
 };
 
 struct PoseGraphOptions {

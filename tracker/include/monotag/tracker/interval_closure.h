@@ -6,7 +6,9 @@
 // it (marker-measured camera travel against map travel, with a standard deviation from
 // the corner noise). A scale that differs from 1 by more than 3 % and 3 sigma is corrected
 // over the interval A -> B by a Sim(3) essential graph (region A, the keyframes that see
-// registered anchors, fixed; the B-region keyframes held at the measured scale), then a
+// registered anchors, fixed; the B-region keyframes held at the measured scale; each
+// edge's relative scale weighted by its shared points and squared parallax, so that the
+// correction lands where the visual scale was weakly observed and drifted), then a
 // joint bundle adjustment, committed only if B registers consistently and the commit gates
 // hold (B-region depth ratio, positive depth, background reprojection RMS); otherwise the
 // map is restored. Either way B's markers are then released to registration.

@@ -52,8 +52,9 @@ struct MetricOptions {
   int min_map_points_for_orb = 50;
   // Interval closure at an anchor B first seen apart from the registered ones: B's views
   // measure the map's scale around B once they span this many keyframes, the translation
-  // and observations of the scale proposal above, and a standard deviation this small (from
-  // the views' corner noise, pooled from their fit RMS but taken as at least the floor).
+  // and observations of the scale proposal above, and a standard deviation this small
+  // relative to the scale (from the views' corner noise, pooled from their fit RMS but taken
+  // as at least the floor).
   int closure_min_keyframes = 2;
   double closure_max_sigma = 0.01;
   double closure_min_corner_sigma_px = 0.1;
