@@ -145,6 +145,12 @@ std::optional<Rigid3d> Map::FrameCameraFromWorld(FrameId frame) const {
   return it->second.camera_from_reference * keyframe_at(it->second.reference).camera_from_world;
 }
 
+bool Map::FrameScaleContradicted(FrameId frame) const {
+  if (!scale_contradicted_from_.valid()) return false;
+  const auto it = frame_anchors_.find(frame);
+  return it != frame_anchors_.end() && !(it->second.reference < scale_contradicted_from_);
+}
+
 const KeyFrame& Map::keyframe(KeyFrameId id) const { return keyframe_at(id); }
 
 const KeyFrame& Map::keyframe_at(KeyFrameId id) const {

@@ -59,6 +59,21 @@ TEST(Map, FramesFollowTheirReferenceKeyFrameExactlyOnce) {
   EXPECT_FALSE(f.map.FrameCameraFromWorld(FrameId(99)).has_value());
 }
 
+// A contradicted scale covers the frames anchored to keyframes from the given one on.
+TEST(Map, FramesOfAContradictedStretchAreFlagged) {
+  Fixture f;
+  for (int k = 0; k < 4; ++k) f.map.SetFrameAnchor(FrameId(10 * k + 1), {f.kfs[k], Rigid3d()});
+  EXPECT_FALSE(f.map.scale_contradicted());
+  EXPECT_FALSE(f.map.FrameScaleContradicted(FrameId(31)));
+  f.map.SetScaleContradictedFrom(f.kfs[2]);
+  EXPECT_TRUE(f.map.scale_contradicted());
+  EXPECT_FALSE(f.map.FrameScaleContradicted(FrameId(1)));
+  EXPECT_FALSE(f.map.FrameScaleContradicted(FrameId(11)));
+  EXPECT_TRUE(f.map.FrameScaleContradicted(FrameId(21)));
+  EXPECT_TRUE(f.map.FrameScaleContradicted(FrameId(31)));
+  EXPECT_FALSE(f.map.FrameScaleContradicted(FrameId(99)));  // no anchor, no pose to flag
+}
+
 // A similarity moves every part of the map at once: camera-frame coordinates of points and
 // markers scale by s (so pixels do not change) and frames follow their keyframes.
 TEST(Map, SimilarityScalesEveryPartConsistently) {

@@ -90,6 +90,29 @@ struct Walk {
     }
   }
 
+  // Points on a wall 3 m ahead seen by every B-region keyframe, placed in the map at its
+  // drifted scale (the B region is the truth shrunk by `drift` about its first keyframe),
+  // so that they reproject exactly: the background the commit gates measure.
+  void AddWallPoints(double drift) {
+    const size_t first_b = 13;
+    const Eigen::Vector3d origin_true = truth[first_b];
+    const Eigen::Vector3d origin_map = map.keyframe(ids[first_b]).camera_from_world.Inverse().translation;
+    for (int n = 0; n < 20; ++n) {
+      const Eigen::Vector3d on_wall(3.2 + 0.05 * n, 3.0, -0.3 + 0.03 * (n % 7));
+      const MapPointId point =
+          map.AddMapPoint(origin_map + drift * (on_wall - origin_true), OrbDescriptor{}, ids[first_b]);
+      for (size_t k = first_b; k < ids.size(); ++k) {
+        KeyFrame& kf = map.mutable_keyframe(ids[k]);
+        KeyPointObservation keypoint;
+        keypoint.bearing = Eigen::Vector3d::UnitZ();  // unused here
+        keypoint.pixel = *kCamera.Project(Rigid3d(Facing(), truth[k]).Inverse() * on_wall);
+        kf.keypoints.push_back(keypoint);
+        kf.point_of_keypoint.push_back(MapPointId());
+        map.AddObservation(ids[k], static_cast<int>(kf.keypoints.size()) - 1, point);
+      }
+    }
+  }
+
   double CentreError(size_t k) const {
     return ((map.keyframe(ids[k]).camera_from_world.Inverse().translation) - truth[k]).norm();
   }
@@ -154,6 +177,27 @@ TEST(IntervalClosure, WithReanchoringDisabledTheDiscrepancyIsOnlyReported) {
   EXPECT_EQ(result.reason, "reanchoring_disabled");
   EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation, last_before.translation);
   EXPECT_TRUE(walk.map.markers().at(5).closure_checked);
+}
+
+// A collapsed stretch (the map 0.3 times too small by B): the measured scale is far beyond
+// what the depth-ratio gate lets a correction change, so the map is left as it was, its
+// scale is reported contradicted from the first keyframe after A's last view of an
+// anchor, and B is not released into it.
+TEST(IntervalClosure, AScaleBeyondCorrectionIsContradictedNotApplied) {
+  Walk walk(0.3, 6);
+  walk.AddWallPoints(0.3);
+  const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
+  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
+  ASSERT_TRUE(result.evaluated) << result.reason;
+  EXPECT_NEAR(result.scale, 1.0 / 0.3, 0.02);
+  EXPECT_TRUE(result.attempted);
+  EXPECT_FALSE(result.committed);
+  EXPECT_EQ(result.reason, "depth_ratio");
+  ASSERT_TRUE(result.scale_contradicted);
+  EXPECT_EQ(result.contradicted_from, walk.ids[4]);  // A is seen up to keyframe 3
+  EXPECT_TRUE(walk.map.keyframe(walk.ids.back()).camera_from_world.translation.isApprox(last_before.translation));
+  EXPECT_TRUE(walk.map.markers().count(5) == 0 || !walk.map.markers().at(5).registered);
+  EXPECT_EQ(AnchorsAwaitingClosure(walk.map), std::set<int>({5, 6}));
 }
 
 // The commit gates of DESIGN.md §5 on measured backgrounds: each refuses on its own.

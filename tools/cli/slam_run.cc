@@ -175,7 +175,11 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
       c.map_revision = atlas.maps()[t.map]->revision();
       c.metric_state = metric ? "metric" : "arbitrary-scale";
     }
-    if (camera_from_world && !metric && !publish_arbitrary) {
+    const bool contradicted = metric && atlas.maps()[t.map]->FrameScaleContradicted(FrameId(t.frame));
+    if (contradicted) c.metric_state = "arbitrary-scale";
+    if (camera_from_world && contradicted) {
+      c.reason = "scale_contradicted";  // an interval closure found this stretch's scale wrong
+    } else if (camera_from_world && !metric && !publish_arbitrary) {
       c.reason = "map_not_metric";  // its scale is unknown: not published (output.arbitrary_scale)
     } else if (camera_from_world) {
       c.valid = true;

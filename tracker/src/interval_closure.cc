@@ -153,7 +153,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
                                          const LocalBundleOptions& bundle) {
   IntervalClosureResult result;
   result.reason = "no_anchor_awaiting_closure";
-  if (!map->metric()) return result;
+  if (!map->metric() || map->scale_contradicted()) return result;  // a contradicted map is left
   const std::set<int> awaiting = AnchorsAwaitingClosure(*map);
   if (awaiting.empty()) return result;
   const std::map<int, std::vector<AnchorView>> all_views = AnchorViews(*map, nullptr, nullptr);
@@ -212,6 +212,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
   for (const auto& [id, kf] : map->keyframes()) before[id] = Sim3d(kf.camera_from_world);
   std::vector<Sim3d> values(nodes.size());
   std::vector<bool> fixed(nodes.size(), false), held(nodes.size(), false);
+  KeyFrameId last_a;  // the last keyframe before B that sees a registered anchor
   for (const auto& [id, kf] : map->keyframes()) {
     const int n = nodes.at(id);
     values[n] = before[id];
@@ -227,6 +228,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
     });
     fixed[n] = sees_anchor;
     result.fixed_keyframes += sees_anchor;
+    if (sees_anchor) last_a = id;
   }
   // Every way out of an attempt releases B's markers to the ordinary registration checks:
   // a closure is tried once.
@@ -260,6 +262,19 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
   GlobalBundleAdjustment(camera, map, bundle);
   const BackgroundFit fit_after = MeasureBackground(camera, *map, first_b);
   const std::string gate = ReanchorGateFailure(fit_before, fit_after, options);
+  if (gate == "depth_ratio") {
+    *map = backup;
+    result.registrations.clear();
+    result.reason = gate;
+    result.scale_contradicted = true;
+    result.contradicted_from = first_b;
+    for (auto it = map->keyframes().find(last_a); it != map->keyframes().end(); ++it)
+      if (last_a < it->first) {
+        result.contradicted_from = it->first;
+        break;
+      }
+    return result;
+  }
   if (!gate.empty()) {
     *map = backup;
     return refuse(gate);

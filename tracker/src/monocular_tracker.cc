@@ -352,6 +352,12 @@ bool MonocularTracker::TransitionDue(const Map& map, const PendingFrame& current
 void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) {
   Map& map = *atlas_.maps()[current_map_];
   const int map_index = current_map_;
+  if (restart_at_anchor_ && StrongestSeed(current.markers, options_.metric)) {
+    restart_at_anchor_ = false;
+    tracking_ = false;
+    init_reference_.reset();
+    if (TryMarkerStart(current, record)) return;
+  }
   if (TransitionDue(map, current)) {
     events_.push_back({"transition_map", current.frame, current.timestamp_ns, map_index,
                        "anchors seen for " + std::to_string(options_.metric.transition_map_after_s) +
@@ -778,6 +784,17 @@ void MonocularTracker::UpdateMetricState(Map* map, const PendingFrame& current) 
       velocity_.translation *= closure.scale;
     } else {
       events_.push_back({"re_anchoring_rolled_back", current.frame, current.timestamp_ns, current_map_, detail});
+    }
+    if (closure.scale_contradicted) {
+      // No correction may repair it: the stretch loses its metric claim, and B starts a
+      // marker-seeded map at its next strong view.
+      map->SetScaleContradictedFrom(closure.contradicted_from);
+      restart_at_anchor_ = true;
+      events_.push_back({"scale_contradicted", current.frame, current.timestamp_ns, current_map_,
+                         "anchor " + std::to_string(closure.marker) + " measures the map's scale at " +
+                             std::to_string(closure.scale) + ": frames from keyframe " +
+                             std::to_string(closure.contradicted_from.value()) +
+                             " on are not metric; a marker-seeded map starts"});
     }
   }
   std::vector<std::string> details = closure.registrations;

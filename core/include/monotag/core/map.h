@@ -139,6 +139,11 @@ class Map {
 
   void SetFrameAnchor(FrameId frame, const FrameAnchor& anchor) { frame_anchors_[frame] = anchor; }
   std::optional<Rigid3d> FrameCameraFromWorld(FrameId frame) const;
+  // Keyframes from `keyframe` on hold a scale an interval closure contradicted beyond
+  // correction: the frames anchored to them have no metric pose.
+  void SetScaleContradictedFrom(KeyFrameId keyframe) { scale_contradicted_from_ = keyframe; }
+  bool scale_contradicted() const { return scale_contradicted_from_.valid(); }
+  bool FrameScaleContradicted(FrameId frame) const;
 
   const KeyFrame& keyframe(KeyFrameId id) const;
   KeyFrame& mutable_keyframe(KeyFrameId id);
@@ -159,6 +164,7 @@ class Map {
   std::map<FrameId, FrameAnchor> frame_anchors_;
   std::map<int, MarkerLandmark> markers_;
   bool metric_ = false;
+  KeyFrameId scale_contradicted_from_;  // invalid: none
 
   const KeyFrame& keyframe_at(KeyFrameId id) const;
 };

@@ -36,6 +36,10 @@ struct IntervalClosureResult {
   double sigma = 0.0;
   int region_keyframes = 0, fixed_keyframes = 0;
   std::vector<std::string> registrations;  // anchors registered by the commit check
+  // The discrepancy is beyond any correction (the depth-ratio gate refused it): the map's
+  // scale is wrong from the first keyframe after A's last anchor view on. B stays unreleased.
+  bool scale_contradicted = false;
+  KeyFrameId contradicted_from;
 };
 
 // Evaluates the best-observed anchor awaiting closure, if any (the tracker calls it after

@@ -196,6 +196,7 @@ class MonocularTracker {
   int lost_frames_ = 0;
   std::string last_metricisation_reason_;  // logged once per change
   std::optional<TimestampNs> anchor_evidence_since_;  // continuous strong anchors, arbitrary map
+  bool restart_at_anchor_ = false;  // an interval closure contradicted the map's scale
   std::optional<TimestampNs> anchors_explained_at_;   // the last pose the anchors supported
   Rigid3d last_pose_, velocity_;
 };
