@@ -3,10 +3,11 @@
 // except that the visual scale of the stretch shrinks to `drift` on the way, and stays so
 // around B. B's views (true, metric) must measure that scale, hold B back from registration
 // until they do, and correct the interval only when the discrepancy passes the gate.
+#include "monotag/tracker/interval_closure.h"
+
 #include <gtest/gtest.h>
 
 #include "monotag/tracker/anchor_views.h"
-#include "monotag/tracker/interval_closure.h"
 
 namespace monotag {
 namespace {
@@ -24,7 +25,8 @@ Eigen::Quaterniond Facing() {
 }
 
 Rigid3d MarkerPose(const Eigen::Vector3d& position) {
-  return Rigid3d(Facing() * Eigen::Quaterniond(Eigen::AngleAxisd(0.87, Eigen::Vector3d::UnitX())), position);
+  return Rigid3d(Facing() * Eigen::Quaterniond(Eigen::AngleAxisd(0.87, Eigen::Vector3d::UnitX())),
+                 position);
 }
 
 const std::map<int, Rigid3d>& TrueMarkers() {
@@ -70,7 +72,8 @@ struct Walk {
       truth.emplace_back(xs[k], 0.0, 0.02 * std::sin(1.7 * k));
       // The step's scale falls linearly from 1 at A's last view to `drift` at B's first.
       if (k > 0) {
-        const double progress = std::clamp((static_cast<double>(k) - 3.0) / (first_b - 3.0), 0.0, 1.0);
+        const double progress =
+            std::clamp((static_cast<double>(k) - 3.0) / (first_b - 3.0), 0.0, 1.0);
         drifted += (1.0 + (drift - 1.0) * progress) * (truth[k] - truth[k - 1]);
       }
       const Rigid3d true_camera_from_world = Rigid3d(Facing(), truth[k]).Inverse();
@@ -96,11 +99,12 @@ struct Walk {
   void AddWallPoints(double drift) {
     const size_t first_b = 13;
     const Eigen::Vector3d origin_true = truth[first_b];
-    const Eigen::Vector3d origin_map = map.keyframe(ids[first_b]).camera_from_world.Inverse().translation;
+    const Eigen::Vector3d origin_map =
+        map.keyframe(ids[first_b]).camera_from_world.Inverse().translation;
     for (int n = 0; n < 20; ++n) {
       const Eigen::Vector3d on_wall(3.2 + 0.05 * n, 3.0, -0.3 + 0.03 * (n % 7));
-      const MapPointId point =
-          map.AddMapPoint(origin_map + drift * (on_wall - origin_true), OrbDescriptor{}, ids[first_b]);
+      const MapPointId point = map.AddMapPoint(origin_map + drift * (on_wall - origin_true),
+                                               OrbDescriptor{}, ids[first_b]);
       for (size_t k = first_b; k < ids.size(); ++k) {
         KeyFrame& kf = map.mutable_keyframe(ids[k]);
         KeyPointObservation keypoint;
@@ -121,7 +125,8 @@ struct Walk {
 TEST(IntervalClosure, NewAnchorsWaitForTheirClosureBeforeRegistering) {
   Walk walk(0.9, 3);  // 6 observations: fewer than the 8 a closure needs
   EXPECT_EQ(AnchorsAwaitingClosure(walk.map), std::set<int>({5, 6}));
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
+  const IntervalClosureResult result =
+      TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
   EXPECT_FALSE(result.evaluated);
   EXPECT_EQ(result.reason, "too_few_views");
   EXPECT_TRUE(RegisterAnchors(kCamera, &walk.map, MetricOptions(), nullptr).empty());
@@ -131,10 +136,12 @@ TEST(IntervalClosure, NewAnchorsWaitForTheirClosureBeforeRegistering) {
 TEST(IntervalClosure, ADriftedScaleIsCorrectedOverTheInterval) {
   Walk walk(0.9, 6);
   const double error_before = walk.CentreError(walk.ids.size() - 1);
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
+  const IntervalClosureResult result =
+      TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
   ASSERT_TRUE(result.evaluated) << result.reason;
-  std::printf("%s\nlast centre off by %.1f mm before, %.1f mm after\n", IntervalClosureDetail(result).c_str(),
-              1e3 * error_before, 1e3 * walk.CentreError(walk.ids.size() - 1));
+  std::printf("%s\nlast centre off by %.1f mm before, %.1f mm after\n",
+              IntervalClosureDetail(result).c_str(), 1e3 * error_before,
+              1e3 * walk.CentreError(walk.ids.size() - 1));
   EXPECT_NEAR(result.scale, 1.0 / 0.9, 0.005);
   EXPECT_LT(result.sigma, 0.01);
   EXPECT_TRUE(result.discrepant);
@@ -147,22 +154,27 @@ TEST(IntervalClosure, ADriftedScaleIsCorrectedOverTheInterval) {
   EXPECT_LT(walk.CentreError(0), 1e-9);
   EXPECT_GT(error_before, 0.2);
   EXPECT_LT(walk.CentreError(walk.ids.size() - 1), 0.25 * error_before);
-  EXPECT_LT((walk.map.markers().at(5).world_from_marker.translation - TrueMarkers().at(5).translation).norm(),
-            0.25 * error_before);
+  EXPECT_LT(
+      (walk.map.markers().at(5).world_from_marker.translation - TrueMarkers().at(5).translation)
+          .norm(),
+      0.25 * error_before);
 }
 
 TEST(IntervalClosure, AConsistentScaleIsLeftAloneAndReleasesTheAnchor) {
   Walk walk(0.99, 6);
   const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
+  const IntervalClosureResult result =
+      TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
   ASSERT_TRUE(result.evaluated) << result.reason;
   EXPECT_NEAR(result.scale, 1.0 / 0.99, 0.005);
   EXPECT_FALSE(result.discrepant);
   EXPECT_EQ(result.reason, "scale_consistent");
-  EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation, last_before.translation);
+  EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation,
+            last_before.translation);
   EXPECT_TRUE(walk.map.markers().at(5).closure_checked);
   EXPECT_TRUE(AnchorsAwaitingClosure(walk.map).empty());  // 6 shares B's region and its closure
-  EXPECT_EQ(RegisterAnchors(kCamera, &walk.map, MetricOptions(), nullptr), std::vector<int>({5, 6}));
+  EXPECT_EQ(RegisterAnchors(kCamera, &walk.map, MetricOptions(), nullptr),
+            std::vector<int>({5, 6}));
 }
 
 TEST(IntervalClosure, WithReanchoringDisabledTheDiscrepancyIsOnlyReported) {
@@ -170,12 +182,14 @@ TEST(IntervalClosure, WithReanchoringDisabledTheDiscrepancyIsOnlyReported) {
   MetricOptions options;
   options.reanchoring = false;
   const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, options, LocalBundleOptions());
+  const IntervalClosureResult result =
+      TryIntervalClosure(kCamera, &walk.map, options, LocalBundleOptions());
   ASSERT_TRUE(result.evaluated) << result.reason;
   EXPECT_TRUE(result.discrepant);
   EXPECT_FALSE(result.attempted);
   EXPECT_EQ(result.reason, "reanchoring_disabled");
-  EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation, last_before.translation);
+  EXPECT_EQ(walk.map.keyframe(walk.ids.back()).camera_from_world.translation,
+            last_before.translation);
   EXPECT_TRUE(walk.map.markers().at(5).closure_checked);
 }
 
@@ -187,7 +201,8 @@ TEST(IntervalClosure, AScaleBeyondCorrectionIsContradictedNotApplied) {
   Walk walk(0.3, 6);
   walk.AddWallPoints(0.3);
   const Rigid3d last_before = walk.map.keyframe(walk.ids.back()).camera_from_world;
-  const IntervalClosureResult result = TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
+  const IntervalClosureResult result =
+      TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
   ASSERT_TRUE(result.evaluated) << result.reason;
   EXPECT_NEAR(result.scale, 1.0 / 0.3, 0.02);
   EXPECT_TRUE(result.attempted);
@@ -195,7 +210,8 @@ TEST(IntervalClosure, AScaleBeyondCorrectionIsContradictedNotApplied) {
   EXPECT_EQ(result.reason, "depth_ratio");
   ASSERT_TRUE(result.scale_contradicted);
   EXPECT_EQ(result.contradicted_from, walk.ids[4]);  // A is seen up to keyframe 3
-  EXPECT_TRUE(walk.map.keyframe(walk.ids.back()).camera_from_world.translation.isApprox(last_before.translation));
+  EXPECT_TRUE(walk.map.keyframe(walk.ids.back())
+                  .camera_from_world.translation.isApprox(last_before.translation));
   EXPECT_TRUE(walk.map.markers().count(5) == 0 || !walk.map.markers().at(5).registered);
   EXPECT_EQ(AnchorsAwaitingClosure(walk.map), std::set<int>({5, 6}));
 }

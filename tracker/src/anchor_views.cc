@@ -26,7 +26,8 @@ std::optional<Sim3d> FitSimilarity(const std::vector<AnchorView>& views) {
   return Sim3d(scale, rotation, mean_marker - scale * (rotation * mean_map));
 }
 
-std::map<int, std::vector<AnchorView>> AnchorViews(const Map& map, int* observations, int* keyframes) {
+std::map<int, std::vector<AnchorView>> AnchorViews(const Map& map, int* observations,
+                                                   int* keyframes) {
   std::map<int, std::vector<AnchorView>> views;
   for (const auto& [id, kf] : map.keyframes()) {
     bool any = false;
@@ -34,8 +35,8 @@ std::map<int, std::vector<AnchorView>> AnchorViews(const Map& map, int* observat
       if (m.weight < 1.0 || !m.resolved) continue;
       const Rigid3d map_from_camera = kf.camera_from_world.Inverse();
       const Rigid3d marker_from_camera = m.camera_from_marker[0].Inverse();
-      views[m.id].push_back({map_from_camera.translation, marker_from_camera.translation, map_from_camera.rotation,
-                             marker_from_camera.rotation, id, &m});
+      views[m.id].push_back({map_from_camera.translation, marker_from_camera.translation,
+                             map_from_camera.rotation, marker_from_camera.rotation, id, &m});
       if (observations) ++*observations;
       any = true;
     }
@@ -50,7 +51,8 @@ std::set<int> AnchorsAwaitingClosure(const Map& map) {
     bool with_registered = false;
     for (const KeyFrameMarker& m : kf.markers) {
       const auto it = map.markers().find(m.id);
-      with_registered = with_registered || (m.weight >= 1.0 && it != map.markers().end() && it->second.registered);
+      with_registered = with_registered ||
+                        (m.weight >= 1.0 && it != map.markers().end() && it->second.registered);
     }
     for (const KeyFrameMarker& m : kf.markers) {
       seen.insert(m.id);
@@ -60,7 +62,8 @@ std::set<int> AnchorsAwaitingClosure(const Map& map) {
   std::set<int> awaiting;
   for (const int id : seen) {
     const auto it = map.markers().find(id);
-    const bool settled = it != map.markers().end() && (it->second.registered || it->second.closure_checked);
+    const bool settled =
+        it != map.markers().end() && (it->second.registered || it->second.closure_checked);
     if (!settled && !beside_registered.count(id)) awaiting.insert(id);
   }
   return awaiting;

@@ -28,8 +28,8 @@ double PooledCornerSigma(const std::vector<AnchorView>& views, double floor_px) 
 // Standard deviation of the fitted scale: from the corner noise propagated through each
 // view's marker pose to its camera centre (the map's relative poses are far more precise),
 // and from the fit's residuals when there are enough views to estimate them; the larger.
-double ScaleSigma(const Camera& camera, const std::vector<AnchorView>& views, const Sim3d& marker_from_map,
-                  double corner_sigma_px) {
+double ScaleSigma(const Camera& camera, const std::vector<AnchorView>& views,
+                  const Sim3d& marker_from_map, double corner_sigma_px) {
   Eigen::Vector3d mean_map = Eigen::Vector3d::Zero(), mean_marker = Eigen::Vector3d::Zero();
   for (const AnchorView& v : views) {
     mean_map += v.centre_map / static_cast<double>(views.size());
@@ -45,7 +45,8 @@ double ScaleSigma(const Camera& camera, const std::vector<AnchorView>& views, co
     const Eigen::Matrix3d rotation = camera_from_marker.rotation.toRotationMatrix();
     const Matrix6d pose_covariance =
         MarkerPoseCovariance(camera, camera_from_marker, v.observation->side_m, corner_sigma_px);
-    const Eigen::Matrix3d centre_covariance = rotation.transpose() * pose_covariance.topLeftCorner<3, 3>() * rotation;
+    const Eigen::Matrix3d centre_covariance =
+        rotation.transpose() * pose_covariance.topLeftCorner<3, 3>() * rotation;
     propagated += direction.dot(centre_covariance * direction);
     const Eigen::Vector3d predicted = marker_from_map.scale() * direction + mean_marker;
     squared_residuals += (predicted - v.centre_marker).squaredNorm();
@@ -62,7 +63,8 @@ double ScaleSigma(const Camera& camera, const std::vector<AnchorView>& views, co
 void ReleaseRegion(Map* map, int marker, const std::set<int>& awaiting) {
   std::set<int> region = {marker};
   for (const auto& [id, kf] : map->keyframes()) {
-    const bool sees = std::any_of(kf.markers.begin(), kf.markers.end(), [&](const KeyFrameMarker& m) { return m.id == marker; });
+    const bool sees = std::any_of(kf.markers.begin(), kf.markers.end(),
+                                  [&](const KeyFrameMarker& m) { return m.id == marker; });
     if (!sees) continue;
     for (const KeyFrameMarker& m : kf.markers)
       if (awaiting.count(m.id)) region.insert(m.id);
@@ -80,7 +82,8 @@ BackgroundFit MeasureBackground(const Camera& camera, const Map& map, KeyFrameId
   for (const auto& [id, kf] : map.keyframes()) {
     for (size_t i = 0; i < kf.point_of_keypoint.size(); ++i) {
       if (!kf.point_of_keypoint[i].valid()) continue;
-      const Eigen::Vector3d in_camera = kf.camera_from_world * map.map_point(kf.point_of_keypoint[i]).position_world;
+      const Eigen::Vector3d in_camera =
+          kf.camera_from_world * map.map_point(kf.point_of_keypoint[i]).position_world;
       ++fit.observations;
       if (in_camera.z() <= 0) continue;
       ++positive;
@@ -91,10 +94,12 @@ BackgroundFit MeasureBackground(const Camera& camera, const Map& map, KeyFrameId
       ++projected;
     }
   }
-  if (fit.observations > 0) fit.positive_fraction = static_cast<double>(positive) / fit.observations;
+  if (fit.observations > 0)
+    fit.positive_fraction = static_cast<double>(positive) / fit.observations;
   if (projected > 0) fit.rms_px = std::sqrt(squared / projected);
   if (!region_depths.empty()) {
-    std::nth_element(region_depths.begin(), region_depths.begin() + region_depths.size() / 2, region_depths.end());
+    std::nth_element(region_depths.begin(), region_depths.begin() + region_depths.size() / 2,
+                     region_depths.end());
     fit.region_median_depth = region_depths[region_depths.size() / 2];
   }
   return fit;
@@ -104,7 +109,8 @@ BackgroundFit MeasureBackground(const Camera& camera, const Map& map, KeyFrameId
 // squared parallax between them (baseline over the points' median depth), relative to the
 // median edge. Monocular scale drifts where this is small, so that is where a correction
 // should go.
-void WeighScaleByParallax(const Map& map, const std::map<KeyFrameId, int>& nodes, std::vector<PoseGraphEdge>* edges) {
+void WeighScaleByParallax(const Map& map, const std::map<KeyFrameId, int>& nodes,
+                          std::vector<PoseGraphEdge>* edges) {
   std::vector<KeyFrameId> id_of(nodes.size());
   for (const auto& [id, n] : nodes) id_of[n] = id;
   std::vector<double> information;
@@ -121,8 +127,10 @@ void WeighScaleByParallax(const Map& map, const std::map<KeyFrameId, int>& nodes
       std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
       const double depth = depths[depths.size() / 2];
       const double baseline =
-          (a.camera_from_world.Inverse().translation - b.camera_from_world.Inverse().translation).norm();
-      if (depth > 0) info = static_cast<double>(depths.size()) * (baseline / depth) * (baseline / depth);
+          (a.camera_from_world.Inverse().translation - b.camera_from_world.Inverse().translation)
+              .norm();
+      if (depth > 0)
+        info = static_cast<double>(depths.size()) * (baseline / depth) * (baseline / depth);
     }
     information.push_back(info);
   }
@@ -136,20 +144,24 @@ void WeighScaleByParallax(const Map& map, const std::map<KeyFrameId, int>& nodes
 
 }  // namespace
 
-std::string ReanchorGateFailure(const BackgroundFit& before, const BackgroundFit& after, const MetricOptions& options) {
+std::string ReanchorGateFailure(const BackgroundFit& before, const BackgroundFit& after,
+                                const MetricOptions& options) {
   if (before.region_median_depth > 0 && after.region_median_depth > 0) {
     const double ratio = after.region_median_depth / before.region_median_depth;
-    if (ratio < options.reanchor_min_depth_ratio || ratio > options.reanchor_max_depth_ratio) return "depth_ratio";
+    if (ratio < options.reanchor_min_depth_ratio || ratio > options.reanchor_max_depth_ratio)
+      return "depth_ratio";
   }
   if (after.observations > 0 && after.positive_fraction < options.reanchor_min_positive_depth)
     return "negative_depth";
   if (after.rms_px > before.rms_px + options.reanchor_max_rms_increase_px) return "background_rms";
-  if (before.rms_px <= options.reanchor_rms_ceiling_px && after.rms_px > options.reanchor_rms_ceiling_px)
+  if (before.rms_px <= options.reanchor_rms_ceiling_px &&
+      after.rms_px > options.reanchor_rms_ceiling_px)
     return "background_rms";
   return "";
 }
 
-IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options,
+IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
+                                         const MetricOptions& options,
                                          const LocalBundleOptions& bundle) {
   IntervalClosureResult result;
   result.reason = "no_anchor_awaiting_closure";
@@ -173,8 +185,10 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
   result.keyframes = static_cast<int>(views.size());
   for (const AnchorView& a : views)
     for (const AnchorView& b : views)
-      result.translation_m = std::max(result.translation_m, (a.centre_marker - b.centre_marker).norm());
-  if (result.keyframes < options.closure_min_keyframes || result.observations < options.scale_min_observations) {
+      result.translation_m =
+          std::max(result.translation_m, (a.centre_marker - b.centre_marker).norm());
+  if (result.keyframes < options.closure_min_keyframes ||
+      result.observations < options.scale_min_observations) {
     result.reason = "too_few_views";
     return result;
   }
@@ -188,15 +202,16 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
     return result;
   }
   result.scale = fitted->scale();
-  result.sigma = ScaleSigma(camera, views, *fitted, PooledCornerSigma(views, options.closure_min_corner_sigma_px));
+  result.sigma = ScaleSigma(camera, views, *fitted,
+                            PooledCornerSigma(views, options.closure_min_corner_sigma_px));
   if (!(result.sigma <= options.closure_max_sigma * result.scale)) {  // a relative uncertainty
     result.reason = "scale_too_uncertain";
     return result;
   }
   result.evaluated = true;
   const double discrepancy = std::abs(result.scale - 1.0);
-  result.discrepant =
-      discrepancy > options.reanchor_min_discrepancy && discrepancy > options.reanchor_min_sigmas * result.sigma;
+  result.discrepant = discrepancy > options.reanchor_min_discrepancy &&
+                      discrepancy > options.reanchor_min_sigmas * result.sigma;
   if (!result.discrepant || !options.reanchoring) {
     ReleaseRegion(map, best, awaiting);
     result.reason = result.discrepant ? "reanchoring_disabled" : "scale_consistent";
@@ -222,10 +237,11 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
       ++result.region_keyframes;
       continue;
     }
-    const bool sees_anchor = std::any_of(kf.markers.begin(), kf.markers.end(), [&](const KeyFrameMarker& m) {
-      const auto it = map->markers().find(m.id);
-      return m.weight >= 1.0 && it != map->markers().end() && it->second.registered;
-    });
+    const bool sees_anchor =
+        std::any_of(kf.markers.begin(), kf.markers.end(), [&](const KeyFrameMarker& m) {
+          const auto it = map->markers().find(m.id);
+          return m.weight >= 1.0 && it != map->markers().end() && it->second.registered;
+        });
     fixed[n] = sees_anchor;
     result.fixed_keyframes += sees_anchor;
     if (sees_anchor) last_a = id;
@@ -287,9 +303,9 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const M
 std::string IntervalClosureDetail(const IntervalClosureResult& result) {
   std::ostringstream out;
   out.precision(6);
-  out << "anchor " << result.marker << ": " << result.keyframes << " keyframes, " << result.observations
-      << " observations, travel " << result.translation_m << " m, scale " << result.scale << " +- " << result.sigma
-      << ", " << result.reason;
+  out << "anchor " << result.marker << ": " << result.keyframes << " keyframes, "
+      << result.observations << " observations, travel " << result.translation_m << " m, scale "
+      << result.scale << " +- " << result.sigma << ", " << result.reason;
   if (result.attempted)
     out << ", " << result.region_keyframes << " keyframes corrected, " << result.fixed_keyframes
         << " held at the registered anchors";

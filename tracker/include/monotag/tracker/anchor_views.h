@@ -22,7 +22,8 @@ struct AnchorView {
 
 // Resolved full-weight observations of each marker, one per keyframe; counts the
 // observations and the keyframes with any of them when asked.
-std::map<int, std::vector<AnchorView>> AnchorViews(const Map& map, int* observations, int* keyframes);
+std::map<int, std::vector<AnchorView>> AnchorViews(const Map& map, int* observations,
+                                                   int* keyframes);
 
 // The similarity marker_from_map: rotation from the camera orientations (a short, nearly
 // straight path leaves the centres alone blind to rotations about it), then scale and

@@ -24,9 +24,9 @@
 namespace monotag {
 
 struct IntervalClosureResult {
-  bool evaluated = false;  // the closure gates passed: `scale` and `sigma` are measured
-  bool discrepant = false; // beyond 3 % and 3 sigma
-  bool attempted = false;  // discrepant with re-anchoring enabled: the correction was tried
+  bool evaluated = false;   // the closure gates passed: `scale` and `sigma` are measured
+  bool discrepant = false;  // beyond 3 % and 3 sigma
+  bool attempted = false;   // discrepant with re-anchoring enabled: the correction was tried
   bool committed = false;
   std::string reason;
   int marker = -1;
@@ -45,7 +45,8 @@ struct IntervalClosureResult {
 // Evaluates the best-observed anchor awaiting closure, if any (the tracker calls it after
 // every keyframe of a metric map, before registering anchors). `bundle` configures the
 // joint bundle adjustment of a correction.
-IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map, const MetricOptions& options,
+IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
+                                         const MetricOptions& options,
                                          const LocalBundleOptions& bundle);
 
 // What the commit gates compare: the ORB observations of every keyframe, their fraction in
@@ -60,7 +61,8 @@ struct BackgroundFit {
 
 // The first commit gate a correction fails ("depth_ratio", "negative_depth",
 // "background_rms"), or empty when it passes them all.
-std::string ReanchorGateFailure(const BackgroundFit& before, const BackgroundFit& after, const MetricOptions& options);
+std::string ReanchorGateFailure(const BackgroundFit& before, const BackgroundFit& after,
+                                const MetricOptions& options);
 
 // One line for events.jsonl: the anchor, its views, the scale with its sigma, the decision.
 std::string IntervalClosureDetail(const IntervalClosureResult& result);
