@@ -1,5 +1,7 @@
 #include "run_config.h"
 
+#include <algorithm>
+
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_fields.h"
@@ -262,6 +264,17 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json) {
   // Ceres' multi-threaded Schur elimination sums in a varying order (last-digit differences
   // between identical runs): the bundle stays single-threaded so outputs are byte-stable.
   config.reconstruction.bundle.num_threads = 1;
+  // The thread budget. One thread: everything inline. From two on, the front end runs ahead
+  // on its own thread beside the tracker. In mode orb it only reads and extracts, lighter
+  // than the tracker, so ORB's pyramid gets only the threads beyond those two (its helper
+  // thread beside both cost the tracker 11-14 % on 2 cores); with marker detection the
+  // front end is as heavy as the tracker and keeps the helper (without it the tracker
+  // waits: desk_loop full 8.6-8.9 s -> 9.1 s).
+  if (config.threads == 1) {
+    config.tracker.orb.num_threads = 1;
+  } else if (config.mode == "orb") {
+    config.tracker.orb.num_threads = std::max(1, config.threads - 2);
+  }
   return config;
 }
 
