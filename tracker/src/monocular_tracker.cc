@@ -532,9 +532,13 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
 void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PendingFrame& current) {
   Map& map = *atlas_.maps()[current_map_];
   const int current_index = current_map_;
+  // A map whose scale a closure contradicted takes part in no merge: its keyframe ids mark
+  // the contradicted stretch, and merged keyframes would land in it.
+  if (map.scale_contradicted()) return;
   for (int other_index = static_cast<int>(atlas_.maps().size()) - 1; other_index >= 0; --other_index) {
     Map& other = *atlas_.maps()[other_index];
-    if (other_index == current_index || other.empty() || !place_index_.count(other_index)) continue;
+    if (other_index == current_index || other.empty() || other.scale_contradicted() || !place_index_.count(other_index))
+      continue;
     const auto candidates = PlaceCandidates(map, keyframe, place_index_.at(current_index),
                                             place_index_.at(other_index), {}, options_.loop);
     for (const auto& [candidate, votes] : candidates) {
@@ -570,10 +574,10 @@ void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PendingFrame& curr
 void MonocularTracker::TryAnchorMerge(KeyFrameId keyframe, const PendingFrame& current) {
   Map& map = *atlas_.maps()[current_map_];
   const int current_index = current_map_;
-  if (!map.metric()) return;
+  if (!map.metric() || map.scale_contradicted()) return;  // see TryMapMerge
   for (int other_index = 0; other_index < static_cast<int>(atlas_.maps().size()); ++other_index) {
     Map& other = *atlas_.maps()[other_index];
-    if (other_index == current_index || other.empty() || !other.metric()) continue;
+    if (other_index == current_index || other.empty() || !other.metric() || other.scale_contradicted()) continue;
     const int marker = CommonAnchorForMerge(camera_, map, other, options_.anchor_merge);
     if (marker < 0) continue;
     const double disagreement =
