@@ -267,7 +267,7 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json) {
   // The thread budget. One thread: everything inline. From two on, the front end runs ahead
   // on its own thread beside the tracker. In mode orb it only reads and extracts, lighter
   // than the tracker, so ORB's pyramid gets only the threads beyond those two (its helper
-  // thread beside both cost the tracker 11-14 % on 2 cores); with marker detection the
+  // thread beside both cost up to 14 % on a quiet 2-core VM); with marker detection the
   // front end is as heavy as the tracker and keeps the helper (without it the tracker
   // waits: desk_loop full 8.6-8.9 s -> 9.1 s).
   if (config.threads == 1) {

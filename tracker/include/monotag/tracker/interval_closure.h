@@ -11,7 +11,8 @@
 // correction lands where the visual scale was weakly observed and drifted), then a
 // joint bundle adjustment, committed only if B registers consistently and the commit gates
 // hold (B-region depth ratio, positive depth, background reprojection RMS); otherwise the
-// map is restored. Either way B's markers are then released to registration.
+// map is restored. B's markers are then released to registration, unless the discrepancy
+// is beyond any correction: then the stretch's scale is contradicted instead.
 
 #include <string>
 #include <vector>
