@@ -1,5 +1,7 @@
 #include "monotag/tracker/anchor_views.h"
 
+#include <algorithm>
+
 namespace monotag {
 
 std::optional<Sim3d> FitSimilarity(const std::vector<AnchorView>& views) {
@@ -45,15 +47,25 @@ std::map<int, std::vector<AnchorView>> AnchorViews(const Map& map, int* observat
   return views;
 }
 
+double MarkerTravel(const std::vector<AnchorView>& views) {
+  double travel = 0.0;
+  for (const AnchorView& a : views)
+    for (const AnchorView& b : views)
+      travel = std::max(travel, (a.centre_marker - b.centre_marker).norm());
+  return travel;
+}
+
+bool SeesRegisteredAnchor(const Map& map, const KeyFrame& keyframe) {
+  return std::any_of(keyframe.markers.begin(), keyframe.markers.end(), [&](const KeyFrameMarker& m) {
+    const auto it = map.markers().find(m.id);
+    return m.weight >= 1.0 && it != map.markers().end() && it->second.registered;
+  });
+}
+
 std::set<int> AnchorsAwaitingClosure(const Map& map) {
   std::set<int> seen, beside_registered;
   for (const auto& [id, kf] : map.keyframes()) {
-    bool with_registered = false;
-    for (const KeyFrameMarker& m : kf.markers) {
-      const auto it = map.markers().find(m.id);
-      with_registered = with_registered ||
-                        (m.weight >= 1.0 && it != map.markers().end() && it->second.registered);
-    }
+    const bool with_registered = SeesRegisteredAnchor(map, kf);
     for (const KeyFrameMarker& m : kf.markers) {
       seen.insert(m.id);
       if (with_registered) beside_registered.insert(m.id);

@@ -183,10 +183,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
   const std::vector<AnchorView>& views = all_views.at(best);
   result.marker = best;
   result.keyframes = static_cast<int>(views.size());
-  for (const AnchorView& a : views)
-    for (const AnchorView& b : views)
-      result.translation_m =
-          std::max(result.translation_m, (a.centre_marker - b.centre_marker).norm());
+  result.translation_m = MarkerTravel(views);
   if (result.keyframes < options.closure_min_keyframes ||
       result.observations < options.scale_min_observations) {
     result.reason = "too_few_views";
@@ -237,11 +234,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
       ++result.region_keyframes;
       continue;
     }
-    const bool sees_anchor =
-        std::any_of(kf.markers.begin(), kf.markers.end(), [&](const KeyFrameMarker& m) {
-          const auto it = map->markers().find(m.id);
-          return m.weight >= 1.0 && it != map->markers().end() && it->second.registered;
-        });
+    const bool sees_anchor = SeesRegisteredAnchor(*map, kf);
     fixed[n] = sees_anchor;
     result.fixed_keyframes += sees_anchor;
     if (sees_anchor) last_a = id;

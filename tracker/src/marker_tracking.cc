@@ -337,9 +337,7 @@ MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOpt
     result.reason = "too_few_keyframes_on_one_anchor";
     return result;
   }
-  for (const AnchorView& a : list)
-    for (const AnchorView& b : list)
-      result.translation_m = std::max(result.translation_m, (a.centre_marker - b.centre_marker).norm());
+  result.translation_m = MarkerTravel(list);
   if (result.translation_m < options.scale_min_translation_m) {
     result.reason = "too_little_marker_translation";
     return result;

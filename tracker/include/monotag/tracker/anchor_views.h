@@ -30,6 +30,12 @@ std::map<int, std::vector<AnchorView>> AnchorViews(const Map& map, int* observat
 // translation from the centres. None when the centres do not span a direction.
 std::optional<Sim3d> FitSimilarity(const std::vector<AnchorView>& views);
 
+// The largest marker-measured camera travel between two of `views` (metres).
+double MarkerTravel(const std::vector<AnchorView>& views);
+
+// Whether `keyframe` holds a full-weight observation of an anchor registered in `map`.
+bool SeesRegisteredAnchor(const Map& map, const KeyFrame& keyframe);
+
 // Candidate anchors of a metric map that await their interval closure: never seen in a
 // keyframe together with a registered anchor, and not yet closure-checked.
 std::set<int> AnchorsAwaitingClosure(const Map& map);
