@@ -3,7 +3,9 @@
 // Usage: detector_benchmark [--resolution 1920x1080] [--frames 24]
 // Prints a markdown table for benchmarks/RESULTS.md.
 
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -38,12 +40,12 @@ int main(int argc, char** argv) {
   const monotag::synth::Renderer renderer(scene, 2);
   const monotag::Camera& camera = renderer.camera();
   std::vector<monotag::Image> images;
-  std::vector<std::map<int, double>> visible;  // id -> min side px, markers fully in view
+  std::vector<std::map<int, std::array<Eigen::Vector2d, 4>>> visible;  // markers >= 15 px fully in view
   const int step = std::max(1, scene.frames / frames);
   for (int f = 0; f < scene.frames && static_cast<int>(images.size()) < frames; f += step) {
     images.push_back(renderer.Render(f));
     const monotag::Rigid3d camera_from_world = renderer.Truth(f).world_from_camera.Inverse();
-    std::map<int, double> ids;
+    std::map<int, std::array<Eigen::Vector2d, 4>> ids;
     for (const auto& m : renderer.Markers(f)) {
       std::vector<Eigen::Vector2d> px;
       for (const auto& c : m.corners_world_m) {
@@ -53,15 +55,16 @@ int main(int argc, char** argv) {
       if (px.size() != 4) continue;
       double side = 1e9;
       for (int k = 0; k < 4; ++k) side = std::min(side, (px[k] - px[(k + 1) % 4]).norm());
-      if (side >= 15.0) ids[m.id] = side;  // what a detector should find
+      if (side >= 15.0) ids[m.id] = {px[0], px[1], px[2], px[3]};  // what a detector should find
     }
     visible.push_back(ids);
   }
 
   const std::vector<Setting> settings = {
       {"aruco default (edge_fit)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}}},
-      {"aruco fast (ArUco3, edge_fit)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"fast", true}}},
-      {"aruco fast, downscaled (ratio 0.02, canonical 16 px)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"fast", true}, {"min_marker_length_ratio_original_img", 0.02}, {"min_side_length_canonical_img", 16}}},
+      {"aruco fast (reduced-image quads, edge_fit)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"mode", "fast"}}},
+      {"aruco ArUco3 (OpenCV, edge_fit)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"mode", "aruco3"}}},
+      {"aruco ArUco3, downscaled (ratio 0.02, canonical 16 px)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"mode", "aruco3"}, {"min_marker_length_ratio_original_img", 0.02}, {"min_side_length_canonical_img", 16}}},
       {"aruco none", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"corner_refinement", "none"}}},
       {"aruco one threshold window (7 px)", "aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"adaptive_thresh_win_size_min", 7}, {"adaptive_thresh_win_size_max", 7}}},
       {"apriltag default (decimate 1, edge_fit)", "apriltag", {{"family", "tag36h11"}}},
@@ -72,14 +75,16 @@ int main(int argc, char** argv) {
   int total_visible = 0;
   for (const auto& v : visible) total_visible += static_cast<int>(v.size());
   std::printf("%d\n\n", total_visible);
-  std::printf("| setting | detect ms/frame | recall | false ids | admission ms/frame | admission / detection |\n");
-  std::printf("|---|---|---|---|---|---|\n");
+  std::printf("| setting | detect ms/frame | recall | false ids | corner RMS px | admission ms/frame | admission / detection |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
   for (const Setting& s : settings) {
     auto detector = monotag::CreateMarkerDetector(s.detector, s.config);
-    int found = 0, false_ids = 0;
+    int found = 0, false_ids = 0, corners = 0;
+    double squared_error = 0.0;
     double detect_s = 0.0, admit_s = 0.0;
     for (int repeat = 0; repeat < 2; ++repeat) {  // first pass warms caches, second is timed
-      found = false_ids = 0;
+      found = false_ids = corners = 0;
+      squared_error = 0.0;
       detect_s = admit_s = 0.0;
       for (size_t i = 0; i < images.size(); ++i) {
         const auto t0 = Clock::now();
@@ -93,14 +98,17 @@ int main(int argc, char** argv) {
         detect_s += std::chrono::duration<double>(t1 - t0).count();
         admit_s += std::chrono::duration<double>(t2 - t1).count();
         for (const auto& d : detections) {
-          if (visible[i].count(d.id)) ++found;
-          else if (d.id > 5) ++false_ids;  // the scene holds ids 0..5 only
+          if (visible[i].count(d.id)) {
+            ++found;
+            for (int k = 0; k < 4; ++k, ++corners) squared_error += (d.corners_px[k] - visible[i].at(d.id)[k]).squaredNorm();
+          } else if (d.id > 5) ++false_ids;  // the scene holds ids 0..5 only
         }
       }
     }
     const double n = static_cast<double>(images.size());
-    std::printf("| %s | %.2f | %.1f %% | %d | %.3f | %.1f %% |\n", s.label.c_str(), 1000 * detect_s / n,
-                100.0 * found / std::max(1, total_visible), false_ids, 1000 * admit_s / n, 100.0 * admit_s / detect_s);
+    std::printf("| %s | %.2f | %.1f %% | %d | %.3f | %.3f | %.1f %% |\n", s.label.c_str(), 1000 * detect_s / n,
+                100.0 * found / std::max(1, total_visible), false_ids, std::sqrt(squared_error / std::max(1, corners)),
+                1000 * admit_s / n, 100.0 * admit_s / detect_s);
   }
   return 0;
 }

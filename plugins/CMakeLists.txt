@@ -7,12 +7,13 @@ add_library(monotag_plugins
   src/aruco_detector.cc
   src/detector_registry.cc
   src/external_detector.cc
+  src/fast_square_detection.cc
 )
 add_library(monotag::plugins ALIAS monotag_plugins)
 target_include_directories(monotag_plugins PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_plugins
   PUBLIC monotag::frontend
-  PRIVATE apriltag::apriltag opencv_core opencv_aruco ${CMAKE_DL_LIBS} monotag_warnings)
+  PRIVATE apriltag::apriltag opencv_core opencv_imgproc opencv_aruco ${CMAKE_DL_LIBS} monotag_warnings)
 
 # Example external plugin: a shared library with only the C entry point exported.
 add_library(monotag_example_detector MODULE example_external/example_detector.cc)

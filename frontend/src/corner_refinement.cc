@@ -68,7 +68,7 @@ bool RefineCornersByEdgeFit(const Image& gray, std::array<Eigen::Vector2d, 4>* c
       const Eigen::Vector2d tangent = (b - a) / length;
       Eigen::Vector2d normal(-tangent.y(), tangent.x());
       if ((a - centre).dot(normal) < 0) normal = -normal;  // outwards, towards the light side
-      const int samples = std::clamp(static_cast<int>(length / 1.5), 6, 60);
+      const int samples = std::clamp(static_cast<int>(length / 1.5), 6, options.max_profiles_per_edge);
       std::vector<Eigen::Vector2d> points;
       // Stay clear of the corners, where the neighbouring edge bends the profile, but come
       // close to them: under lens distortion edges curve, and extrapolating a line fitted
@@ -88,13 +88,13 @@ bool RefineCornersByEdgeFit(const Image& gray, std::array<Eigen::Vector2d, 4>* c
         if (light - dark < 20.0) continue;  // no usable contrast (occlusion, glare)
         const double level = 0.5 * (dark + light);
         // The crossing nearest to the current estimate, walking outwards and inwards.
-        constexpr double kStep = 0.05;
+        const double step = options.crossing_step_px;
         double best = 1e9;
         double previous_t = -reach, previous = Bilinear(gray, p - reach * normal);
-        for (double t = -reach + kStep; t <= reach + 1e-9; t += kStep) {
+        for (double t = -reach + step; t <= reach + 1e-9; t += step) {
           const double current = Bilinear(gray, p + t * normal);
           if (previous < level && current >= level) {
-            const double crossing = previous_t + kStep * (level - previous) / (current - previous);
+            const double crossing = previous_t + step * (level - previous) / (current - previous);
             if (std::abs(crossing) < std::abs(best)) best = crossing;
           }
           previous = current;

@@ -42,29 +42,31 @@ double EdgeContrast(const Image& gray, const std::array<Eigen::Vector2d, 4>& cor
 }
 
 // Residuals (8) of the four corners and their Jacobian with respect to a left tangent
-// perturbation [rho, phi] of camera_from_marker (central differences). False when a
-// corner is not projectable.
+// perturbation [rho, phi] of camera_from_marker: exp([rho, phi]) moves a camera-frame point
+// X by rho + phi x X to first order, so only the projection is differentiated (central
+// differences in camera coordinates). False when a corner is not projectable.
 bool CornerResiduals(const Camera& camera, const Rigid3d& camera_from_marker, double side_m,
                      const std::array<Eigen::Vector2d, 4>& corners_px, Eigen::Matrix<double, 8, 1>* residuals,
                      Eigen::Matrix<double, 8, 6>* jacobian) {
   const auto corners = CanonicalCorners(side_m);
+  constexpr double kStep = 1e-6;
   for (int k = 0; k < 4; ++k) {
-    const auto p = camera.Project(camera_from_marker * corners[k]);
+    const Eigen::Vector3d point = camera_from_marker * corners[k];
+    const auto p = camera.Project(point);
     if (!p) return false;
     residuals->segment<2>(2 * k) = *p - corners_px[k];
-  }
-  constexpr double kStep = 1e-6;
-  for (int j = 0; j < 6; ++j) {
-    Vector6d delta = Vector6d::Zero();
-    delta(j) = kStep;
-    const Rigid3d plus = Rigid3d::Exp(delta) * camera_from_marker;
-    const Rigid3d minus = Rigid3d::Exp(-delta) * camera_from_marker;
-    for (int k = 0; k < 4; ++k) {
-      const auto p = camera.Project(plus * corners[k]);
-      const auto m = camera.Project(minus * corners[k]);
-      if (!p || !m) return false;
-      jacobian->block<2, 1>(2 * k, j) = (*p - *m) / (2 * kStep);
+    Eigen::Matrix<double, 2, 3> d_projection;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d step = kStep * Eigen::Vector3d::Unit(i);
+      const auto plus = camera.Project(point + step);
+      const auto minus = camera.Project(point - step);
+      if (!plus || !minus) return false;
+      d_projection.col(i) = (*plus - *minus) / (2 * kStep);
     }
+    Eigen::Matrix<double, 3, 6> d_point;
+    d_point.leftCols<3>().setIdentity();
+    d_point.rightCols<3>() << 0, point.z(), -point.y(), -point.z(), 0, point.x(), point.y(), -point.x(), 0;
+    jacobian->block<2, 6>(2 * k, 0) = d_projection * d_point;
   }
   return true;
 }
@@ -207,19 +209,18 @@ AdmittedMarker AdmitMarker(const MarkerDetection& detection, double side_m, cons
   const auto object_corners = CanonicalCorners(side_m);
   std::vector<cv::Point3d> object;
   for (const auto& p : object_corners) object.emplace_back(p.x(), p.y(), p.z());
-  // Candidates: both IPPE solutions, plus SQPnP and OpenCV's iterative solver, because
-  // IPPE degrades near fronto-parallel views (it returned a 0.9 px fit and missed the exact
-  // one on an off-centre square). Each is refined in pixels; duplicates are merged.
+  // Candidates: both IPPE solutions, plus SQPnP, because IPPE degrades near fronto-parallel
+  // views (it returned a 0.9 px fit and missed the exact one on an off-centre square). Each
+  // is refined in pixels; duplicates are merged. OpenCV's iterative solver, a fourth
+  // candidate once, changed none of 641 admissions over five scenarios and cost a fifth.
   std::vector<cv::Mat> rvecs, tvecs;
   try {
     cv::solvePnPGeneric(object, normalised, cv::Matx33d::eye(), cv::noArray(), rvecs, tvecs, false,
                         cv::SOLVEPNP_IPPE_SQUARE);
-    for (int method : {cv::SOLVEPNP_SQPNP, cv::SOLVEPNP_ITERATIVE}) {
-      cv::Mat rvec, tvec;
-      if (cv::solvePnP(object, normalised, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false, method)) {
-        rvecs.push_back(rvec);
-        tvecs.push_back(tvec);
-      }
+    cv::Mat rvec, tvec;
+    if (cv::solvePnP(object, normalised, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_SQPNP)) {
+      rvecs.push_back(rvec);
+      tvecs.push_back(tvec);
     }
   } catch (const cv::Exception&) {
     // Degenerate corners: whatever candidates were found stay.

@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "builtin_detectors.h"
+#include "fast_square_detection.h"
 #include "monotag/core/json_fields.h"
 #include "monotag/frontend/corner_refinement.h"
 #include "monotag/frontend/marker_dictionary.h"
@@ -15,7 +16,9 @@ struct ArucoOptions {
   std::string dictionary = "DICT_4X4_50";
   // none | subpix | contour | apriltag (OpenCV's modes) | edge_fit (none + our edge-line fit)
   std::string corner_refinement = "edge_fit";
-  bool fast = false;  // OpenCV's ArUco3 detection mode
+  // default: OpenCV's detector; aruco3: OpenCV's ArUco3 mode; fast: our reduced-image
+  // quad search with full-resolution decoding (fast_square_detection.h)
+  std::string mode = "default";
   double perspective_remove_pixel_per_cell = 8;  // 4 by default in OpenCV: misses 20-45 px markers
   double perspective_remove_ignored_margin_per_cell = 0.25;
   int adaptive_thresh_win_size_min = 3;
@@ -24,12 +27,15 @@ struct ArucoOptions {
   double min_marker_perimeter_rate = 0.03;
   double error_correction_rate = 0.6;
   double min_side_length_canonical_img = 24;  // fast mode; OpenCV's 32 lost 35 px markers on desk_loop
-  double min_marker_length_ratio_original_img = 0.0;  // fast mode
+  double min_marker_length_ratio_original_img = 0.0;  // aruco3 mode
+  int fast_segmentation_width = 960;
+  int fast_threshold_window = 5;  // full-resolution pixels
+  double fast_threshold_offset = 7;
 
   nlohmann::json ToJson() const {
     return {{"dictionary", dictionary},
             {"corner_refinement", corner_refinement},
-            {"fast", fast},
+            {"mode", mode},
             {"perspective_remove_pixel_per_cell", perspective_remove_pixel_per_cell},
             {"perspective_remove_ignored_margin_per_cell", perspective_remove_ignored_margin_per_cell},
             {"adaptive_thresh_win_size_min", adaptive_thresh_win_size_min},
@@ -38,7 +44,10 @@ struct ArucoOptions {
             {"min_marker_perimeter_rate", min_marker_perimeter_rate},
             {"error_correction_rate", error_correction_rate},
             {"min_side_length_canonical_img", min_side_length_canonical_img},
-            {"min_marker_length_ratio_original_img", min_marker_length_ratio_original_img}};
+            {"min_marker_length_ratio_original_img", min_marker_length_ratio_original_img},
+            {"fast_segmentation_width", fast_segmentation_width},
+            {"fast_threshold_window", fast_threshold_window},
+            {"fast_threshold_offset", fast_threshold_offset}};
   }
 
   static ArucoOptions FromJson(const nlohmann::json& json) {
@@ -46,7 +55,7 @@ struct ArucoOptions {
     JsonFields f(json, "aruco");
     f.Get("dictionary", &o.dictionary);
     f.Get("corner_refinement", &o.corner_refinement);
-    f.Get("fast", &o.fast);
+    f.Get("mode", &o.mode);
     f.Get("perspective_remove_pixel_per_cell", &o.perspective_remove_pixel_per_cell);
     f.Get("perspective_remove_ignored_margin_per_cell", &o.perspective_remove_ignored_margin_per_cell);
     f.Get("adaptive_thresh_win_size_min", &o.adaptive_thresh_win_size_min);
@@ -56,12 +65,24 @@ struct ArucoOptions {
     f.Get("error_correction_rate", &o.error_correction_rate);
     f.Get("min_side_length_canonical_img", &o.min_side_length_canonical_img);
     f.Get("min_marker_length_ratio_original_img", &o.min_marker_length_ratio_original_img);
+    f.Get("fast_segmentation_width", &o.fast_segmentation_width);
+    f.Get("fast_threshold_window", &o.fast_threshold_window);
+    f.Get("fast_threshold_offset", &o.fast_threshold_offset);
     f.Finish();
     if (!OpenCvDictionaryId(o.dictionary)) MarkerDictionarySize(o.dictionary);  // throws, listing names
     static const char* kModes[] = {"none", "subpix", "contour", "apriltag", "edge_fit"};
     if (std::find(std::begin(kModes), std::end(kModes), o.corner_refinement) == std::end(kModes))
       throw ConfigError("aruco.corner_refinement: '" + o.corner_refinement +
                         "' is not one of none, subpix, contour, apriltag, edge_fit");
+    if (o.mode != "default" && o.mode != "aruco3" && o.mode != "fast")
+      throw ConfigError("aruco.mode: '" + o.mode + "' is not one of default, aruco3, fast");
+    if (o.mode == "fast" && o.corner_refinement != "edge_fit" && o.corner_refinement != "none")
+      throw ConfigError("aruco.corner_refinement: mode fast refines by edge_fit or not at all (none), not by '" +
+                        o.corner_refinement + "'");
+    if (o.fast_segmentation_width < 64)
+      throw ConfigError("aruco.fast_segmentation_width must be >= 64 px");
+    if (o.fast_threshold_window < 3 || o.fast_threshold_window % 2 == 0)
+      throw ConfigError("aruco.fast_threshold_window must be an odd number >= 3");
     if (o.adaptive_thresh_win_size_min < 3 || o.adaptive_thresh_win_size_max < o.adaptive_thresh_win_size_min)
       throw ConfigError("aruco.adaptive_thresh_win_size_min/max: need 3 <= min <= max");
     if (!(o.perspective_remove_pixel_per_cell >= 1))
@@ -83,7 +104,13 @@ class ArucoDetector : public MarkerDetector {
     params_->adaptiveThreshWinSizeStep = options.adaptive_thresh_win_size_step;
     params_->minMarkerPerimeterRate = options.min_marker_perimeter_rate;
     params_->errorCorrectionRate = options.error_correction_rate;
-    params_->useAruco3Detection = options.fast;
+    params_->useAruco3Detection = options.mode == "aruco3";
+    fast_.segmentation_width = options.fast_segmentation_width;
+    fast_.threshold_window = options.fast_threshold_window;
+    fast_.threshold_offset = options.fast_threshold_offset;
+    fast_.min_marker_perimeter_rate = options.min_marker_perimeter_rate;
+    fast_.error_correction_rate = options.error_correction_rate;
+    fast_.edge_fit = options.corner_refinement == "edge_fit";
     params_->minSideLengthCanonicalImg = static_cast<int>(options.min_side_length_canonical_img);
     params_->minMarkerLengthRatioOriginalImg = static_cast<float>(options.min_marker_length_ratio_original_img);
     const std::string& mode = options.corner_refinement;
@@ -95,6 +122,11 @@ class ArucoDetector : public MarkerDetector {
 
   std::vector<MarkerDetection> Detect(const Image& gray) override {
     MONOTAG_CHECK(gray.channels == 1, "aruco plugin needs a gray image");
+    if (options_.mode == "fast") {
+      std::vector<MarkerDetection> detections = DetectSquaresFast(gray, *dictionary_, fast_, &fast_workspace_);
+      SortDetections(&detections);
+      return detections;
+    }
     const cv::Mat mat(gray.height, gray.width, CV_8UC1, const_cast<uint8_t*>(gray.pixels.data()));
     std::vector<std::vector<cv::Point2f>> corners;
     std::vector<int> ids;
@@ -126,6 +158,8 @@ class ArucoDetector : public MarkerDetector {
   ArucoOptions options_;
   cv::Ptr<cv::aruco::Dictionary> dictionary_;
   cv::Ptr<cv::aruco::DetectorParameters> params_;
+  FastSquareOptions fast_;
+  FastSquareWorkspace fast_workspace_;
 };
 
 }  // namespace

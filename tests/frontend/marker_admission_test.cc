@@ -118,5 +118,32 @@ TEST(MarkerAdmission, QualityGatesCarryReasons) {
   EXPECT_EQ(AdmitMarker(d, 0.05, camera, gray, {}).reason, "corner_rms");
 }
 
+// The covariance's Jacobian differentiates only the projection (a point moves by
+// rho + phi x X under a left perturbation): it must match differences of the perturbed pose
+// itself, through a distorting lens.
+TEST(MarkerAdmission, PoseCovarianceMatchesThePerturbedPoseJacobian) {
+  const Camera camera(CameraModelType::kRadTan, 640, 480,
+                      {500, 505, 322, 241, -0.28, 0.09, 0.001, -0.0005, 0.0});
+  const Rigid3d camera_from_marker =
+      Rigid3d::Exp((Vector6d() << 0.08, -0.05, 0.6, 0.4, -0.3, 0.2).finished());
+  const double side_m = 0.05, sigma_px = 0.3, step = 1e-6;
+  const double h = side_m / 2;
+  const std::vector<Eigen::Vector3d> corners = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
+  Eigen::Matrix<double, 8, 6> jacobian;
+  for (int j = 0; j < 6; ++j) {
+    const Vector6d delta = step * Vector6d::Unit(j);
+    for (int k = 0; k < 4; ++k) {
+      const auto plus = camera.Project(Rigid3d::Exp(delta) * camera_from_marker * corners[k]);
+      const auto minus = camera.Project(Rigid3d::Exp(-delta) * camera_from_marker * corners[k]);
+      ASSERT_TRUE(plus && minus);
+      jacobian.block<2, 1>(2 * k, j) = (*plus - *minus) / (2 * step);
+    }
+  }
+  const Matrix6d expected =
+      (jacobian.transpose() * jacobian / (sigma_px * sigma_px)).ldlt().solve(Matrix6d::Identity());
+  const Matrix6d covariance = MarkerPoseCovariance(camera, camera_from_marker, side_m, sigma_px);
+  EXPECT_LT((covariance - expected).norm(), 1e-4 * expected.norm()) << covariance << "\n\n" << expected;
+}
+
 }  // namespace
 }  // namespace monotag

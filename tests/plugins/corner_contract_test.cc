@@ -2,6 +2,7 @@
 // convention. Checked against the renderer's exact ground truth on tag36h11 markers.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -78,6 +79,53 @@ TEST(CornerContract, ArucoAndAprilTagAgreeWithTruthAndEachOther) {
   EXPECT_LE(Rms(stats.aruco_vs_truth), 0.1);
   EXPECT_LE(Rms(stats.apriltag_vs_truth), 0.1);
   EXPECT_LE(Rms(stats.aruco_vs_apriltag), 0.1);
+}
+
+// The fast aruco mode searches quads on a half-resolution image at 1920x1080: it must find
+// what the default detector finds (markers >= 15 px) with corners as close to the truth.
+TEST(CornerContract, FastArucoAtFullHdFindsWhatTheDefaultFinds) {
+  synth::Scene scene = synth::MakeScenario("marker_sizes", 1);
+  scene.dictionary = "DICT_APRILTAG_36h11";
+  scene.camera.width = 1920;
+  scene.camera.height = 1080;
+  const synth::Renderer renderer(scene, 2);
+  auto standard = CreateMarkerDetector("aruco", {{"dictionary", "DICT_APRILTAG_36h11"}});
+  auto fast = CreateMarkerDetector("aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"mode", "fast"}});
+  int truth_markers = 0, standard_found = 0, fast_found = 0, fast_false = 0;
+  std::vector<double> fast_vs_truth;
+  for (int frame = 0; frame < scene.frames; frame += 24) {
+    const Image image = renderer.Render(frame);
+    const Rigid3d camera_from_world = renderer.Truth(frame).world_from_camera.Inverse();
+    std::map<int, std::array<Eigen::Vector2d, 4>> truth;
+    for (const auto& m : renderer.Markers(frame)) {
+      std::array<Eigen::Vector2d, 4> corners;
+      bool ok = true;
+      for (int k = 0; k < 4 && ok; ++k) {
+        const auto p = renderer.camera().Project(camera_from_world * m.corners_world_m[k]);
+        ok = p && renderer.camera().IsInImage(*p, 8.0);
+        if (ok) corners[k] = *p;
+      }
+      double min_side = 1e9;
+      for (int k = 0; k < 4 && ok; ++k) min_side = std::min(min_side, (corners[k] - corners[(k + 1) % 4]).norm());
+      if (ok && min_side >= 15.0) truth[m.id] = corners;
+    }
+    truth_markers += static_cast<int>(truth.size());
+    for (const auto& d : standard->Detect(image)) standard_found += truth.count(d.id);
+    for (const auto& d : fast->Detect(image)) {
+      if (!truth.count(d.id)) {
+        fast_false += d.id > 5;  // the scene holds ids 0..5; others are misreadings
+        continue;
+      }
+      ++fast_found;
+      for (int k = 0; k < 4; ++k) fast_vs_truth.push_back((d.corners_px[k] - truth.at(d.id)[k]).norm());
+    }
+  }
+  std::printf("truth %d, default %d, fast %d (false ids %d); fast-truth RMS %.4f px\n", truth_markers, standard_found,
+              fast_found, fast_false, Rms(fast_vs_truth));
+  ASSERT_GE(truth_markers, 30);
+  EXPECT_GE(fast_found, 0.98 * standard_found);
+  EXPECT_EQ(fast_false, 0);
+  EXPECT_LE(Rms(fast_vs_truth), 0.1);
 }
 
 }  // namespace

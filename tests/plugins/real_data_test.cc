@@ -136,13 +136,17 @@ TEST(ArucoPlugin, ContourModeReproducesTheArucoLibraryCorners) {
 // The default refinement (edge-line fit) removes the ~0.7 px inward bias that contour
 // corners show on exact renders (benchmarks/RESULTS.md): on this real image its corners sit
 // uniformly outwards of the reference, agree along the edges, and give the same poses.
-TEST(ArucoPlugin, DefaultRefinementIsConsistentWithTheReferencePoses) {
+// The fast mode (reduced-image quads, lighter edge fit) must meet the same bar.
+class ArucoModes : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ArucoModes, EdgeFitRefinementIsConsistentWithTheReferencePoses) {
   const std::string dir = kShared + "/aruco_single";
   if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
   const std::vector<ExpectedMarker> expected = ReadExpected(dir + "/expected.yml");
   const Camera camera = ReadCalibration(dir + "/intrinsics.yml");
-  auto detector = CreateMarkerDetector("aruco", {{"dictionary", "DICT_ARUCO_ORIGINAL"}});
+  auto detector = CreateMarkerDetector("aruco", {{"dictionary", "DICT_ARUCO_ORIGINAL"}, {"mode", GetParam()}});
   const std::vector<MarkerDetection> detections = detector->Detect(ReadGray(dir + "/image-test.png"));
+  EXPECT_EQ(detections.size(), expected.size());
   const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
   const std::vector<double> dist = camera.distortion();
   // Marker-side units, as the reference's Tvec: the canonical object corners of side 1.
@@ -177,6 +181,8 @@ TEST(ArucoPlugin, DefaultRefinementIsConsistentWithTheReferencePoses) {
     EXPECT_LT(cv::norm(delta) * 180.0 / CV_PI, 3.0) << "marker " << m.id << " delta " << delta;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(DefaultAndFast, ArucoModes, ::testing::Values("default", "fast"));
 
 TEST(ExternalPlugin, LoadsThroughTheCEntryPointAndMatchesTheBuiltIn) {
   auto external = CreateMarkerDetector(MONOTAG_EXAMPLE_PLUGIN, nlohmann::json::object());
@@ -215,6 +221,10 @@ TEST(ExternalPlugin, ClearErrorsForMissingFileSymbolAndVersion) {
   EXPECT_THROW(CreateMarkerDetector("ouija", nlohmann::json::object()), ConfigError);
   EXPECT_THROW(CreateMarkerDetector("aruco", {{"dictionary", "DICT_9X9_1"}}), ConfigError);
   EXPECT_THROW(CreateMarkerDetector("aruco", {{"corner_refinment", "none"}}), ConfigError);
+  EXPECT_THROW(CreateMarkerDetector("aruco", {{"mode", "turbo"}}), ConfigError);
+  EXPECT_THROW(CreateMarkerDetector("aruco", {{"mode", "fast"}, {"corner_refinement", "subpix"}}), ConfigError);
+  EXPECT_THROW(CreateMarkerDetector("aruco", {{"mode", "fast"}, {"fast_threshold_window", 4}}), ConfigError);
+  EXPECT_THROW(CreateMarkerDetector("aruco", {{"mode", "fast"}, {"fast_segmentation_width", 10}}), ConfigError);
   EXPECT_THROW(CreateMarkerDetector("apriltag", {{"family", "tag99h1"}}), ConfigError);
 }
 

@@ -18,6 +18,8 @@ struct EdgeFitOptions {
   int cells = 6;             // cells across the marker including its black border (4x4 -> 6)
   int iterations = 3;
   double min_cell_px = 1.5;  // smaller markers are left as they are
+  int max_profiles_per_edge = 60;
+  double crossing_step_px = 0.05;  // along each profile, where the 50 % crossing is sought
 };
 
 // Refines `corners` (canonical order, dark inside, light outside) in place. Returns false
