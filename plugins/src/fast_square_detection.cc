@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
 
 #include "monotag/frontend/corner_refinement.h"
@@ -67,6 +68,61 @@ void FitSidesToOutline(const std::vector<cv::Point>& contour, std::vector<cv::Po
   *vertices = fitted;
 }
 
+// The outer outline of the component `label` from its first pixel in raster order, by
+// Moore-neighbour tracing (8-connected, clockwise on the screen). Empty when the trace runs
+// longer than `max_points`.
+void TraceOutline(const cv::Mat& labels, int label, cv::Point start, size_t max_points, std::vector<cv::Point>* outline) {
+  static const cv::Point kSteps[8] = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
+  const auto inside = [&](cv::Point p) {
+    return p.x >= 0 && p.y >= 0 && p.x < labels.cols && p.y < labels.rows && labels.at<int>(p) == label;
+  };
+  outline->clear();
+  outline->push_back(start);
+  // Nothing of the component lies west of or above its first pixel: start looking west.
+  int direction = 7;
+  cv::Point current = start, second(-1, -1);
+  while (outline->size() <= max_points) {
+    int found = -1;
+    for (int i = 0; i < 8 && found < 0; ++i) {
+      const int d = (direction + 5 + i) % 8;
+      if (inside(current + kSteps[d])) found = d;
+    }
+    if (found < 0) return;  // a single pixel
+    const cv::Point next = current + kSteps[found];
+    if (current == start && next == second) {  // Jacob's criterion: the loop is closed
+      outline->pop_back();
+      return;
+    }
+    if (second.x < 0) second = next;
+    outline->push_back(next);
+    current = next;
+    direction = found;
+  }
+  outline->clear();
+}
+
+// Outer outlines of the dark components big enough to be a marker. Labelling the
+// components and tracing only marker-sized ones costs half of cv::findContours, which
+// traces each of the ~5000 specks of a textured 960x540 threshold image.
+void MarkerSizedOutlines(const cv::Mat& dark, double min_perimeter, double max_perimeter, FastSquareWorkspace* ws) {
+  const int count = cv::connectedComponentsWithStats(dark, ws->labels, ws->stats, ws->centroids, 8, CV_32S);
+  ws->outlines.resize(static_cast<size_t>(count));
+  for (int label = 1; label < count; ++label) {
+    const int* stat = ws->stats.ptr<int>(label);
+    auto& outline = ws->outlines[static_cast<size_t>(label)];
+    outline.clear();
+    // An 8-connected outline has at most the box's perimeter in points, a diamond half of it.
+    const double box_perimeter = 2.0 * (stat[cv::CC_STAT_WIDTH] + stat[cv::CC_STAT_HEIGHT]);
+    if (box_perimeter < min_perimeter || box_perimeter > 2.0 * max_perimeter) continue;
+    // The first pixel in raster order: the leftmost of the component's top row.
+    const int y = stat[cv::CC_STAT_TOP];
+    const int* row = ws->labels.ptr<int>(y);
+    int x = stat[cv::CC_STAT_LEFT];
+    while (row[x] != label) ++x;
+    TraceOutline(ws->labels, label, cv::Point(x, y), static_cast<size_t>(max_perimeter), &outline);
+  }
+}
+
 // Convex four-sided outlines of dark regions, as full-resolution corners clockwise on the
 // screen (OpenCV's candidate order).
 std::vector<Quad> FindQuads(const cv::Mat& full, const FastSquareOptions& options, FastSquareWorkspace* workspace) {
@@ -83,14 +139,14 @@ std::vector<Quad> FindQuads(const cv::Mat& full, const FastSquareOptions& option
   const int window = std::max(3, 2 * static_cast<int>(std::lround((options.threshold_window * sx - 1.0) / 2.0)) + 1);
   cv::adaptiveThreshold(small, workspace->dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, window,
                         options.threshold_offset);
-  std::vector<std::vector<cv::Point>>& contours = workspace->outlines;
-  cv::findContours(workspace->dark, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
-
   const double min_perimeter = options.min_marker_perimeter_rate * std::max(small.cols, small.rows);
   const double max_perimeter = 4.0 * std::max(small.cols, small.rows);
+  MarkerSizedOutlines(workspace->dark, min_perimeter, max_perimeter, workspace);
+  const std::vector<std::vector<cv::Point>>& contours = workspace->outlines;
   std::vector<Quad> quads;
   std::vector<cv::Point> polygon;
   for (const auto& contour : contours) {
+    if (contour.empty()) continue;
     const double length = static_cast<double>(contour.size());
     if (length < min_perimeter || length > max_perimeter) continue;
     // An outline much longer than its bounding box is no convex quad (texture, blobs):

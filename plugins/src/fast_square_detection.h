@@ -39,7 +39,7 @@ struct FastSquareOptions {
 // Buffers kept between frames: fresh half-megabyte images and thousands of outline
 // vectors per frame cost page faults and allocations comparable to the search itself.
 struct FastSquareWorkspace {
-  cv::Mat reduced, dark;
+  cv::Mat reduced, dark, labels, stats, centroids;
   std::vector<std::vector<cv::Point>> outlines;
 };
 
