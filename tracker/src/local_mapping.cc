@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
-#include <map>
 #include <set>
 
 #include "monotag/backend/joint_bundle_adjustment.h"
@@ -207,157 +206,133 @@ int CullRedundantKeyFrames(Map* map, KeyFrameId newest, const std::set<KeyFrameI
 
 namespace {
 
-// The job of a bundle adjustment of the `local` keyframes (free, except the gauge) with
-// every point they see, the keyframes in `fixed` holding the window, and in a metric map
-// the registered markers they see.
-LocalBundleJob PrepareJob(const Map& map, const std::vector<KeyFrameId>& local, std::set<KeyFrameId> fixed,
-                          const LocalBundleOptions& options) {
-  LocalBundleJob job;
-  job.local = local;
-  job.gauge = map.keyframes().begin()->first;
+// Bundle adjustment of the `local` keyframes (free, except the gauge) with every point they
+// see, the keyframes in `fixed` holding the window, and in a metric map the registered
+// markers they see. Writes values back and drops the observations the solve cannot explain.
+LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vector<KeyFrameId>& local,
+                                  std::set<KeyFrameId> fixed, const LocalBundleOptions& options) {
+  LocalBundleResult result;
+  const KeyFrameId gauge = map->keyframes().begin()->first;
   std::set<MapPointId> local_points;
   for (const KeyFrameId k : local)
-    for (const MapPointId p : map.keyframe(k).point_of_keypoint)
+    for (const MapPointId p : map->keyframe(k).point_of_keypoint)
       if (p.valid()) local_points.insert(p);
   for (const MapPointId p : local_points)
-    for (const auto& [k, index] : map.map_point(p).observations)
+    for (const auto& [k, index] : map->map_point(p).observations)
       if (std::find(local.begin(), local.end(), k) == local.end()) fixed.insert(k);
   for (const KeyFrameId k : local) fixed.erase(k);
-  job.fixed_keyframes = static_cast<int>(fixed.size());
 
   std::vector<KeyFrameId> order = local;
   order.insert(order.end(), fixed.begin(), fixed.end());
-  JointBundleProblem& problem = job.problem;
+  JointBundleProblem problem;
+  std::map<KeyFrameId, int> slot;
   bool any_fixed = false;
   for (const KeyFrameId k : order) {
-    job.slot[k] = static_cast<int>(problem.camera_from_world.size());
-    problem.camera_from_world.push_back(map.keyframe(k).camera_from_world);
-    problem.camera_fixed.push_back(fixed.count(k) > 0 || k == job.gauge);
+    slot[k] = static_cast<int>(problem.camera_from_world.size());
+    problem.camera_from_world.push_back(map->keyframe(k).camera_from_world);
+    problem.camera_fixed.push_back(fixed.count(k) > 0 || k == gauge);
     any_fixed = any_fixed || problem.camera_fixed.back();
   }
-  job.point_ids.assign(local_points.begin(), local_points.end());
-  for (size_t i = 0; i < job.point_ids.size(); ++i) {
-    const MapPoint& p = map.map_point(job.point_ids[i]);
+  std::vector<MapPointId> point_ids(local_points.begin(), local_points.end());
+  std::vector<std::pair<KeyFrameId, MapPointId>> observation_keys;
+  for (size_t i = 0; i < point_ids.size(); ++i) {
+    const MapPoint& p = map->map_point(point_ids[i]);
     problem.points.push_back(p.position_world);
     for (const auto& [k, index] : p.observations) {
-      const KeyPointObservation& kp = map.keyframe(k).keypoints[index];
-      problem.point_observations.push_back({job.slot.at(k), static_cast<int>(i), kp.pixel, std::pow(1.2, kp.octave)});
-      job.observation_keys.push_back({k, job.point_ids[i]});
+      const KeyPointObservation& kp = map->keyframe(k).keypoints[index];
+      problem.point_observations.push_back({slot.at(k), static_cast<int>(i), kp.pixel, std::pow(1.2, kp.octave)});
+      observation_keys.push_back({k, point_ids[i]});
     }
   }
   problem.point_fixed.assign(problem.points.size(), false);
   // Marker factors enter only once the map is metric: before, metre-valued corners would
   // fight the arbitrary scale.
-  if (map.metric()) {
+  std::vector<int> marker_ids;
+  std::vector<std::pair<KeyFrameId, int>> marker_keys;  // keyframe, index in its markers
+  if (map->metric()) {
     std::map<int, int> marker_slot, seen;
     for (const KeyFrameId k : order) {
-      const std::vector<KeyFrameMarker>& markers = map.keyframe(k).markers;
+      const std::vector<KeyFrameMarker>& markers = map->keyframe(k).markers;
       for (size_t j = 0; j < markers.size(); ++j) {
-        const auto it = map.markers().find(markers[j].id);
-        if (it == map.markers().end() || !it->second.registered) continue;
+        const auto it = map->markers().find(markers[j].id);
+        if (it == map->markers().end() || !it->second.registered) continue;
         if (!marker_slot.count(markers[j].id)) {
-          marker_slot[markers[j].id] = static_cast<int>(job.marker_ids.size());
-          job.marker_ids.push_back(markers[j].id);
+          marker_slot[markers[j].id] = static_cast<int>(marker_ids.size());
+          marker_ids.push_back(markers[j].id);
           problem.world_from_marker.push_back(it->second.world_from_marker);
           problem.side_m.push_back(it->second.side_m);
         }
         MarkerCornerObservation o;
-        o.camera = job.slot.at(k);
+        o.camera = slot.at(k);
         o.marker = marker_slot.at(markers[j].id);
         o.corners_px = markers[j].corners_px;
         o.weight = markers[j].weight;
         problem.marker_observations.push_back(o);
-        job.marker_keys.push_back({k, static_cast<int>(j)});
+        marker_keys.push_back({k, static_cast<int>(j)});
         ++seen[markers[j].id];
       }
     }
     // Staged marker layout: a marker is free once two keyframes of a held window see it.
-    for (const int id : job.marker_ids) problem.marker_fixed.push_back(!any_fixed || seen[id] < 2);
+    for (const int id : marker_ids) problem.marker_fixed.push_back(!any_fixed || seen[id] < 2);
   }
-  job.joint.points = options.bundle;
-  job.joint.markers = options.markers;
-  return job;
-}
-
-LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vector<KeyFrameId>& local,
-                                  std::set<KeyFrameId> fixed, const LocalBundleOptions& options) {
-  LocalBundleJob job = PrepareJob(*map, local, std::move(fixed), options);
-  const JointBundleSummary summary = SolveLocalBundle(camera, &job);
-  return ApplyLocalBundle(map, job, summary, options);
-}
-
-}  // namespace
-
-JointBundleSummary SolveLocalBundle(const Camera& camera, LocalBundleJob* job) {
-  return SolveJointBundle(camera, &job->problem, job->joint);
-}
-
-LocalBundleResult ApplyLocalBundle(Map* map, const LocalBundleJob& job, const JointBundleSummary& summary,
-                                   const LocalBundleOptions& options) {
-  LocalBundleResult result;
+  JointBundleOptions joint;
+  joint.points = options.bundle;
+  joint.markers = options.markers;
+  const JointBundleSummary summary = SolveJointBundle(camera, &problem, joint);
   if (!summary.usable) return result;
-  const JointBundleProblem& problem = job.problem;
-  for (const KeyFrameId k : job.local) {
-    if (k == job.gauge || !map->HasKeyFrame(k)) continue;
-    map->mutable_keyframe(k).camera_from_world = problem.camera_from_world[job.slot.at(k)];
+  for (const KeyFrameId k : local) {
+    if (k == gauge) continue;
+    map->mutable_keyframe(k).camera_from_world = problem.camera_from_world[slot.at(k)];
     ++result.free_keyframes;
   }
-  result.fixed_keyframes = job.fixed_keyframes;
-  for (size_t i = 0; i < job.point_ids.size(); ++i)
-    if (map->HasMapPoint(job.point_ids[i])) map->mutable_map_point(job.point_ids[i]).position_world = problem.points[i];
-  for (size_t i = 0; i < job.marker_ids.size(); ++i)
-    map->mutable_marker(job.marker_ids[i]).world_from_marker = problem.world_from_marker[i];
-  result.points = static_cast<int>(job.point_ids.size());
-  result.markers = static_cast<int>(job.marker_ids.size());
+  result.fixed_keyframes = static_cast<int>(fixed.size());
+  for (size_t i = 0; i < point_ids.size(); ++i) map->mutable_map_point(point_ids[i]).position_world = problem.points[i];
+  for (size_t i = 0; i < marker_ids.size(); ++i)
+    map->mutable_marker(marker_ids[i]).world_from_marker = problem.world_from_marker[i];
+  result.points = static_cast<int>(point_ids.size());
+  result.markers = static_cast<int>(marker_ids.size());
   // The solver reports; the tracker (here) edits structure: drop outlier observations.
-  for (size_t i = 0; i < job.observation_keys.size(); ++i) {
+  for (size_t i = 0; i < observation_keys.size(); ++i) {
     if (summary.point_chi2[i] <= options.chi2_threshold) continue;
-    const auto& [k, p] = job.observation_keys[i];
-    if (!map->HasMapPoint(p) || !map->map_point(p).observations.count(k)) continue;
-    map->RemoveObservation(k, p);
+    map->RemoveObservation(observation_keys[i].first, observation_keys[i].second);
     ++result.removed_observations;
   }
   // Marker observations the graph cannot explain leave their keyframe (back to front so
   // that the indices stay valid).
-  for (size_t i = job.marker_keys.size(); i-- > 0;) {
+  for (size_t i = marker_keys.size(); i-- > 0;) {
     if (summary.marker_rms_px[i] <= options.max_marker_rms_px) continue;
-    std::vector<KeyFrameMarker>& markers = map->mutable_keyframe(job.marker_keys[i].first).markers;
-    markers.erase(markers.begin() + job.marker_keys[i].second);
+    std::vector<KeyFrameMarker>& markers = map->mutable_keyframe(marker_keys[i].first).markers;
+    markers.erase(markers.begin() + marker_keys[i].second);
     ++result.removed_marker_observations;
   }
-  for (const MapPointId p : job.point_ids)
+  for (const MapPointId p : point_ids)
     if (map->HasMapPoint(p) && map->map_point(p).observations.size() < 2) map->EraseMapPoint(p);
-  for (const KeyFrameId k : job.local)
-    if (map->HasKeyFrame(k)) map->UpdateConnections(k);
+  for (const KeyFrameId k : local) map->UpdateConnections(k);
   map->BumpRevision();
   return result;
 }
 
-LocalBundleJob PrepareLocalBundle(const Map& map, KeyFrameId keyframe, const LocalBundleOptions& options) {
+}  // namespace
+
+LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
+                                        const LocalBundleOptions& options) {
   std::vector<KeyFrameId> local = {keyframe};
-  for (const KeyFrameId k : map.CovisibleKeyFrames(keyframe)) {
+  for (const KeyFrameId k : map->CovisibleKeyFrames(keyframe)) {
     if (static_cast<int>(local.size()) >= options.max_local_keyframes) break;
     local.push_back(k);
   }
   std::set<KeyFrameId> fixed;
-  if (map.metric()) {
+  if (map->metric()) {
     // Markers link keyframes that share no points (a marker-seeded map before ORB points):
     // the temporal neighbours join the window, the keyframe before them holds it.
-    auto it = map.keyframes().find(keyframe);
-    for (int n = 0; n < options.temporal_neighbours && it != map.keyframes().begin(); ++n) {
+    auto it = map->keyframes().find(keyframe);
+    for (int n = 0; n < options.temporal_neighbours && it != map->keyframes().begin(); ++n) {
       --it;
       if (std::find(local.begin(), local.end(), it->first) == local.end()) local.push_back(it->first);
     }
-    if (it != map.keyframes().begin()) fixed.insert(std::prev(it)->first);
+    if (it != map->keyframes().begin()) fixed.insert(std::prev(it)->first);
   }
-  return PrepareJob(map, local, fixed, options);
-}
-
-LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
-                                        const LocalBundleOptions& options) {
-  LocalBundleJob job = PrepareLocalBundle(*map, keyframe, options);
-  const JointBundleSummary summary = SolveLocalBundle(camera, &job);
-  return ApplyLocalBundle(map, job, summary, options);
+  return AdjustKeyFrames(camera, map, local, fixed, options);
 }
 
 LocalBundleResult GlobalBundleAdjustment(const Camera& camera, Map* map, const LocalBundleOptions& options) {

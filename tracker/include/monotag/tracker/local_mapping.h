@@ -7,11 +7,6 @@
 #include <functional>
 #include <set>
 
-#include <map>
-#include <utility>
-#include <vector>
-
-#include "monotag/backend/joint_bundle_adjustment.h"
 #include "monotag/backend/marker_bundle_adjustment.h"
 #include "monotag/backend/point_bundle_adjustment.h"
 #include "monotag/core/camera.h"
@@ -86,30 +81,7 @@ struct LocalBundleResult {
   int removed_marker_observations = 0;
 };
 
-// A local bundle adjustment in three steps, so that the solve can run beside the tracker:
-// PrepareLocalBundle copies out of the map what the solve needs, SolveLocalBundle touches
-// nothing else, ApplyLocalBundle writes the values back and removes the observations the
-// solve cannot explain (the tracker, in frame order; keyframes and points erased since
-// Prepare are skipped).
-struct LocalBundleJob {
-  std::vector<KeyFrameId> local;
-  KeyFrameId gauge;
-  int fixed_keyframes = 0;
-  JointBundleProblem problem;
-  JointBundleOptions joint;
-  std::map<KeyFrameId, int> slot;
-  std::vector<MapPointId> point_ids;
-  std::vector<std::pair<KeyFrameId, MapPointId>> observation_keys;
-  std::vector<int> marker_ids;
-  std::vector<std::pair<KeyFrameId, int>> marker_keys;  // keyframe, index in its markers
-};
-
-LocalBundleJob PrepareLocalBundle(const Map& map, KeyFrameId keyframe, const LocalBundleOptions& options = {});
-JointBundleSummary SolveLocalBundle(const Camera& camera, LocalBundleJob* job);
-LocalBundleResult ApplyLocalBundle(Map* map, const LocalBundleJob& job, const JointBundleSummary& summary,
-                                   const LocalBundleOptions& options = {});
-
-// Prepare, solve and apply at once. Never moves the map's first keyframe (the gauge). In a metric map the registered markers
+// Never moves the map's first keyframe (the gauge). In a metric map the registered markers
 // seen by the window enter with the marker-corner residual (DESIGN.md §5).
 LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
                                         const LocalBundleOptions& options = {});
