@@ -164,6 +164,14 @@ int CullRedundantKeyFrames(Map* map, KeyFrameId newest, const std::set<KeyFrameI
                            const KeyFrameCullingOptions& options,
                            const std::function<void(const KeyFrame&)>& before_erase) {
   const KeyFrameId root = map->keyframes().begin()->first;
+  // Octaves of every observation are read for every point of every candidate: look the
+  // keyframes up by id once, not in the map's tree each time (about 150k reads a keyframe).
+  std::vector<const KeyFrame*> by_id;
+  const auto refresh = [&] {
+    by_id.assign(static_cast<size_t>(map->keyframes().rbegin()->first.value()) + 1, nullptr);
+    for (const auto& [id, kf] : map->keyframes()) by_id[static_cast<size_t>(id.value())] = &kf;
+  };
+  refresh();
   int erased = 0;
   for (const KeyFrameId k : map->CovisibleKeyFrames(newest)) {
     if (k == root || k == newest || keep.count(k) || !map->HasKeyFrame(k)) continue;
@@ -176,7 +184,8 @@ int CullRedundantKeyFrames(Map* map, KeyFrameId newest, const std::set<KeyFrameI
       ++points;
       int observers = 0;
       for (const auto& [other, index] : map->map_point(p).observations)
-        if (other != k && map->keyframe(other).keypoints[index].octave <= kf.keypoints[i].octave + 1) ++observers;
+        if (other != k && by_id[static_cast<size_t>(other.value())]->keypoints[index].octave <= kf.keypoints[i].octave + 1)
+          ++observers;
       redundant += observers >= options.observers;
     }
     if (points == 0 || redundant <= options.redundancy * points) continue;
@@ -199,6 +208,7 @@ int CullRedundantKeyFrames(Map* map, KeyFrameId newest, const std::set<KeyFrameI
     for (const MapPointId p : seen)
       if (map->HasMapPoint(p) && map->map_point(p).observations.size() < 2) map->EraseMapPoint(p);
     for (const KeyFrameId n : neighbours) map->UpdateConnections(n);
+    refresh();
     ++erased;
   }
   return erased;
