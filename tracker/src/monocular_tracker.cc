@@ -41,11 +41,14 @@ std::vector<MapPointId> MonocularTracker::LocalPointsAround(const Map& map, KeyF
     if (local.size() >= 12) break;
     local.push_back(k);
   }
-  std::set<MapPointId> points;
+  // Sorted and unique, as a std::set would give, without a tree node per point every frame.
+  std::vector<MapPointId> points;
   for (const KeyFrameId k : local)
     for (const MapPointId p : map.keyframe(k).point_of_keypoint)
-      if (p.valid()) points.insert(p);
-  return std::vector<MapPointId>(points.begin(), points.end());
+      if (p.valid()) points.push_back(p);
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  return points;
 }
 
 void MonocularTracker::ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray,
