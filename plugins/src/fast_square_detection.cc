@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <array>
-#include <climits>
 #include <cmath>
 
 #include "monotag/frontend/corner_refinement.h"
@@ -192,8 +191,9 @@ double BilinearAt(const cv::Mat& image, double x, double y) {
   return (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x0 + 1]) + ay * ((1 - ax) * r1[x0] + ax * r1[x0 + 1]);
 }
 
-// Mean gray level of each cell of the (markerSize + 2)^2 grid, sampled at 3x3 points in
-// the cell's inner part through the quad's homography. False when a sample leaves the image.
+// Mean gray level of each cell of the (markerSize + 2)^2 grid, sampled through the quad's
+// homography at 3x3 points of the cell's inner part (or its centre only). False when a
+// sample leaves the image.
 bool SampleCells(const cv::Mat& image, const Quad& quad, int cells, bool centre_only, std::vector<double>* values) {
   const cv::Point2f canonical[4] = {{0.f, 0.f}, {float(cells), 0.f}, {float(cells), float(cells)}, {0.f, float(cells)}};
   cv::Point2f corners[4];
