@@ -24,6 +24,27 @@ double Rms(const std::vector<double>& v) {
   return v.empty() ? 1e9 : std::sqrt(s / v.size());
 }
 
+// Exact corners of the markers fully in view (8 px from the border) whose shortest side
+// is at least `min_side_px`.
+std::map<int, std::array<Eigen::Vector2d, 4>> TruthCorners(const synth::Renderer& renderer, int frame,
+                                                           double min_side_px) {
+  const Rigid3d camera_from_world = renderer.Truth(frame).world_from_camera.Inverse();
+  std::map<int, std::array<Eigen::Vector2d, 4>> truth;
+  for (const auto& m : renderer.Markers(frame)) {
+    std::array<Eigen::Vector2d, 4> corners;
+    bool ok = true;
+    for (int k = 0; k < 4 && ok; ++k) {
+      const auto p = renderer.camera().Project(camera_from_world * m.corners_world_m[k]);
+      ok = p && renderer.camera().IsInImage(*p, 8.0);
+      if (ok) corners[k] = *p;
+    }
+    double min_side = 1e9;
+    for (int k = 0; k < 4 && ok; ++k) min_side = std::min(min_side, (corners[k] - corners[(k + 1) % 4]).norm());
+    if (ok && min_side >= min_side_px) truth[m.id] = corners;
+  }
+  return truth;
+}
+
 TEST(CornerContract, ArucoAndAprilTagAgreeWithTruthAndEachOther) {
   synth::Scene scene = synth::MakeScenario("marker_sizes", 1);
   scene.dictionary = "DICT_APRILTAG_36h11";
@@ -35,21 +56,7 @@ TEST(CornerContract, ArucoAndAprilTagAgreeWithTruthAndEachOther) {
   ContractStats stats;
   for (int frame = 0; frame < scene.frames; frame += 6) {
     const Image image = renderer.Render(frame);
-    const Rigid3d camera_from_world = renderer.Truth(frame).world_from_camera.Inverse();
-    std::map<int, std::array<Eigen::Vector2d, 4>> truth;
-    for (const auto& m : renderer.Markers(frame)) {
-      std::array<Eigen::Vector2d, 4> corners;
-      bool ok = true;
-      double min_side = 1e9;
-      for (int k = 0; k < 4 && ok; ++k) {
-        const auto p = renderer.camera().Project(camera_from_world * m.corners_world_m[k]);
-        ok = p && renderer.camera().IsInImage(*p, 8.0);
-        if (ok) corners[k] = *p;
-      }
-      if (!ok) continue;
-      for (int k = 0; k < 4; ++k) min_side = std::min(min_side, (corners[k] - corners[(k + 1) % 4]).norm());
-      if (min_side >= 30.0) truth[m.id] = corners;  // 8 cells: >= ~4 px per cell
-    }
+    const auto truth = TruthCorners(renderer, frame, 30.0);  // 8 cells: >= ~4 px per cell
     const auto by_id = [](const std::vector<MarkerDetection>& detections) {
       std::map<int, std::array<Eigen::Vector2d, 4>> out;
       for (const auto& d : detections) out[d.id] = d.corners_px;
@@ -95,20 +102,7 @@ TEST(CornerContract, FastArucoAtFullHdFindsWhatTheDefaultFinds) {
   std::vector<double> fast_vs_truth;
   for (int frame = 0; frame < scene.frames; frame += 24) {
     const Image image = renderer.Render(frame);
-    const Rigid3d camera_from_world = renderer.Truth(frame).world_from_camera.Inverse();
-    std::map<int, std::array<Eigen::Vector2d, 4>> truth;
-    for (const auto& m : renderer.Markers(frame)) {
-      std::array<Eigen::Vector2d, 4> corners;
-      bool ok = true;
-      for (int k = 0; k < 4 && ok; ++k) {
-        const auto p = renderer.camera().Project(camera_from_world * m.corners_world_m[k]);
-        ok = p && renderer.camera().IsInImage(*p, 8.0);
-        if (ok) corners[k] = *p;
-      }
-      double min_side = 1e9;
-      for (int k = 0; k < 4 && ok; ++k) min_side = std::min(min_side, (corners[k] - corners[(k + 1) % 4]).norm());
-      if (ok && min_side >= 15.0) truth[m.id] = corners;
-    }
+    const auto truth = TruthCorners(renderer, frame, 15.0);
     truth_markers += static_cast<int>(truth.size());
     for (const auto& d : standard->Detect(image)) standard_found += truth.count(d.id);
     for (const auto& d : fast->Detect(image)) {
