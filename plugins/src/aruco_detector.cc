@@ -26,7 +26,7 @@ struct ArucoOptions {
   int adaptive_thresh_win_size_step = 10;
   double min_marker_perimeter_rate = 0.03;
   double error_correction_rate = 0.6;
-  double min_side_length_canonical_img = 24;  // fast mode; OpenCV's 32 lost 35 px markers on desk_loop
+  double min_side_length_canonical_img = 24;  // aruco3 mode; OpenCV's 32 lost 35 px markers on desk_loop
   double min_marker_length_ratio_original_img = 0.0;  // aruco3 mode
   int fast_segmentation_width = 960;
   int fast_threshold_window = 5;  // full-resolution pixels
