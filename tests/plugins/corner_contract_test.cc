@@ -122,5 +122,24 @@ TEST(CornerContract, FastArucoAtFullHdFindsWhatTheDefaultFinds) {
   EXPECT_LE(Rms(fast_vs_truth), 0.1);
 }
 
+// Images without markers, at the limits of size (fast mode; the default on a tiny one):
+// nothing found, nothing thrown.
+TEST(CornerContract, ArucoFindsNothingInBlankNoisyOrTinyImages) {
+  auto fast = CreateMarkerDetector("aruco", {{"dictionary", "DICT_APRILTAG_36h11"}, {"mode", "fast"}});
+  Image noise(1920, 1080, 1);
+  uint32_t state = 12345;
+  for (auto& p : noise.pixels) {
+    state = state * 1664525u + 1013904223u;  // a fixed linear congruential sequence
+    p = static_cast<uint8_t>(state >> 24);
+  }
+  EXPECT_TRUE(fast->Detect(Image(1920, 1080, 1, 0)).empty());
+  EXPECT_TRUE(fast->Detect(Image(1920, 1080, 1, 255)).empty());
+  EXPECT_TRUE(fast->Detect(noise).empty());
+  EXPECT_TRUE(fast->Detect(Image(7, 5, 1, 128)).empty());
+  EXPECT_TRUE(fast->Detect(Image(1, 1, 1, 0)).empty());
+  auto standard = CreateMarkerDetector("aruco", {{"dictionary", "DICT_APRILTAG_36h11"}});
+  EXPECT_TRUE(standard->Detect(Image(7, 5, 1, 128)).empty());
+}
+
 }  // namespace
 }  // namespace monotag
