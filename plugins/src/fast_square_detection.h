@@ -29,22 +29,24 @@ struct FastSquareOptions {
   int max_border_errors_to_retry = 2;  // an undecoded quad with a border this dark is refined and read again
   double min_contrast = 20;           // gray levels between the dark and light cells
   bool edge_fit = true;               // refine the corners by the edge-line fit
-  // A lighter fit than the default detector's (3, 60, 0.05): a quarter of its cost, and on
-  // the benchmark's renders no less accurate (benchmarks/RESULTS.md).
+  // A lighter fit than the default detector's (3 iterations, 60 profiles, 0.05 px): on the
+  // 1920x1080 benchmark renders 0.52 instead of 2.2 ms/frame, corners 0.075 instead of
+  // 0.081 px RMS from the truth.
   int edge_fit_iterations = 2;
   int edge_fit_profiles = 24;
   double edge_fit_step_px = 0.1;
 };
 
-// Buffers kept between frames: fresh half-megabyte images and thousands of outline
-// vectors per frame cost page faults and allocations comparable to the search itself.
+// Buffers kept between frames: fresh half-megabyte images and thousands of outline vectors
+// would cost page faults and allocations every frame.
 struct FastSquareWorkspace {
   cv::Mat reduced, dark, labels, stats, centroids;
   std::vector<std::vector<cv::Point>> outlines;
 };
 
 // Markers found in `gray` (corners in the canonical order and pixel convention of
-// DESIGN.md §3, edge-fit refined where the fit succeeds), unsorted.
+// DESIGN.md §3; with edge_fit, refined, and a marker whose fit fails is not reported),
+// unsorted.
 std::vector<MarkerDetection> DetectSquaresFast(const Image& gray, const cv::aruco::Dictionary& dictionary,
                                                const FastSquareOptions& options, FastSquareWorkspace* workspace);
 
