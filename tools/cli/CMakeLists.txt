@@ -20,3 +20,13 @@ target_link_libraries(monotag PRIVATE
   monotag::core monotag::frontend monotag::backend monotag::plugins monotag::tracker monotag::synth monotag::eval
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio monotag_warnings)
+# tcmalloc for the CLI: every keyframe builds and frees Ceres problems of ~20k residual
+# blocks, and glibc's allocator took ~8 % of a run; the output is the same byte for byte
+# (benchmarks/RESULTS.md). Linked even where the linker drops unreferenced libraries: it
+# replaces malloc, nothing calls it by name.
+find_library(MONOTAG_TCMALLOC NAMES tcmalloc_minimal)
+if(MONOTAG_TCMALLOC)
+  target_link_libraries(monotag PRIVATE "-Wl,--push-state,--no-as-needed" ${MONOTAG_TCMALLOC} "-Wl,--pop-state")
+else()
+  message(STATUS "tcmalloc_minimal not found: the monotag CLI uses the C library's allocator")
+endif()
