@@ -141,23 +141,18 @@ std::vector<Quad> FindQuads(const cv::Mat& full, const FastSquareOptions& option
   const double min_perimeter = options.min_marker_perimeter_rate * std::max(small.cols, small.rows);
   const double max_perimeter = 4.0 * std::max(small.cols, small.rows);
   MarkerSizedOutlines(workspace->dark, min_perimeter, max_perimeter, workspace);
-  const std::vector<std::vector<cv::Point>>& contours = workspace->outlines;
   std::vector<Quad> quads;
   std::vector<cv::Point> polygon;
-  for (const auto& contour : contours) {
+  for (size_t label = 1; label < workspace->outlines.size(); ++label) {
+    const std::vector<cv::Point>& contour = workspace->outlines[label];
     if (contour.empty()) continue;
     const double length = static_cast<double>(contour.size());
     if (length < min_perimeter || length > max_perimeter) continue;
-    // An outline much longer than its bounding box is no convex quad (texture, blobs):
-    // a square's 8-connected outline has at most the box's perimeter in points.
-    int x0 = contour[0].x, x1 = x0, y0 = contour[0].y, y1 = y0;
-    for (const cv::Point& p : contour) {
-      x0 = std::min(x0, p.x);
-      x1 = std::max(x1, p.x);
-      y0 = std::min(y0, p.y);
-      y1 = std::max(y1, p.y);
-    }
-    if (length > 1.2 * 2.0 * (x1 - x0 + y1 - y0) + 4.0) continue;
+    // An outline much longer than its bounding box (the component's) is no convex quad
+    // (texture, blobs): a square's 8-connected outline has at most the box's perimeter in points.
+    const int* stat = workspace->stats.ptr<int>(static_cast<int>(label));
+    const int spans = stat[cv::CC_STAT_WIDTH] - 1 + stat[cv::CC_STAT_HEIGHT] - 1;
+    if (length > 1.2 * 2.0 * spans + 4.0) continue;
     cv::approxPolyDP(contour, polygon, std::max(1.0, 0.03 * length), true);
     if (polygon.size() != 4 || !cv::isContourConvex(polygon)) continue;
     bool ok = true;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <optional>
@@ -276,12 +277,11 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
     result.registrations.clear();
     result.reason = gate;
     result.scale_contradicted = true;
+    // From the keyframe after A's last view of an anchor (B's first when there is none).
     result.contradicted_from = first_b;
-    for (auto it = map->keyframes().find(last_a); it != map->keyframes().end(); ++it)
-      if (last_a < it->first) {
-        result.contradicted_from = it->first;
-        break;
-      }
+    const auto a = map->keyframes().find(last_a);
+    if (a != map->keyframes().end() && std::next(a) != map->keyframes().end())
+      result.contradicted_from = std::next(a)->first;
     return result;
   }
   if (!gate.empty()) {
