@@ -1,5 +1,5 @@
-# tracker: the only writer of map structure. Today: marker-only reconstruction; the
-# visual SLAM tracker, local mapping, loops and the Atlas land here next.
+# tracker: the only writer of map structure: marker-only reconstruction, the visual and
+# metric SLAM tracker, local mapping, loops, interval closures and the Atlas.
 add_library(monotag_tracker
   src/marker_reconstruction.cc
   src/marker_tracking.cc
@@ -12,6 +12,7 @@ add_library(monotag_tracker
   src/map_merging.cc
   src/monocular_tracker.cc
   src/place_recognition.cc
+  src/pose_support.cc
   src/rigid_group_pose.cc
   src/two_view_initializer.cc
 )

@@ -40,6 +40,16 @@ TEST(OrbRun, DeskLoopShapeIsAccurateAndRunsAreByteIdentical) {
   const nlohmann::json first = nlohmann::json::parse(frames.substr(0, frames.find('\n')));
   EXPECT_EQ(first["schema"], "monotag.frame/1");
   EXPECT_EQ(std::count(frames.begin(), frames.end(), '\n'), 90);  // one record per input frame
+  // Every published pose states its support: inliers, their residual, a confidence.
+  for (const nlohmann::json& record : e2e::ReadJsonLines(out / "frames.jsonl")) {
+    const nlohmann::json& camera = record["camera"];
+    if (!camera["valid"].get<bool>()) continue;
+    EXPECT_GE(camera["inliers"].get<int>(), 30) << "frame " << record["frame"];
+    EXPECT_GT(camera["rms_px"].get<double>(), 0.0) << "frame " << record["frame"];
+    EXPECT_LT(camera["rms_px"].get<double>(), 2.5) << "frame " << record["frame"];
+    EXPECT_GT(camera["confidence"].get<double>(), 0.2) << "frame " << record["frame"];
+    EXPECT_LE(camera["confidence"].get<double>(), 1.0) << "frame " << record["frame"];
+  }
 }
 
 // A blank stretch: invalid frames there (never an interpolated pose), then tracking resumes

@@ -187,7 +187,8 @@ void Export(const RunArgs& args, const RunConfig& config, const MarkerSetup* set
       c.source = t.source;
       c.metric_recovered_later = metric && !t.metric_at_capture;
       c.inliers = t.inliers;
-      c.rms_px = t.marker_rms_px;
+      c.rms_px = t.rms_px;
+      c.confidence = t.confidence;
       if (metric) SetAnchorConsistency(*run.camera, run.static_markers[i], anchors_of_map[t.map], &c);
       trajectories[t.map].push_back({t.timestamp_ns, c.world_from_camera});
       ++valid_per_map[t.map];

@@ -10,11 +10,34 @@
 #include "monotag/frontend/orb_matcher.h"
 #include "monotag/tracker/interval_closure.h"
 #include "monotag/tracker/map_merging.h"
+#include "monotag/tracker/pose_support.h"
 
 namespace monotag {
 
 MonocularTracker::MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options)
     : camera_(camera), options_(options), extractor_(options.orb) {}
+
+void MonocularTracker::SetSupport(const Map& map, const PendingFrame& frame,
+                                  const std::vector<std::pair<int, MapPointId>>& matches,
+                                  const Rigid3d& camera_from_world, TrackedFrame* record) const {
+  SupportMeter meter;
+  meter.AddPoints(camera_, map, frame.features.keypoints, matches, camera_from_world, options_.orb.scale_factor);
+  if (!record->marker_ids.empty()) {
+    int visible = 0;
+    for (const KeyFrameMarker& m : frame.markers) {
+      const auto it = map.markers().find(m.id);
+      visible += it != map.markers().end() && it->second.registered;
+    }
+    meter.AddAnchors(static_cast<int>(record->marker_ids.size()), visible, record->marker_rms_px);
+  }
+  SupportOptions options;
+  options.full_orb_support = options_.keyframe_min_inliers;
+  options.orb_chi2_gate = options_.tracking.chi2_threshold;
+  options.marker_gate_px = options_.metric.max_marker_rms_px;
+  const PoseSupport support = meter.Result(options);
+  record->rms_px = support.rms_px;
+  record->confidence = support.confidence;
+}
 
 KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world) {
   KeyFrame kf;
@@ -136,6 +159,7 @@ bool MonocularTracker::TryMarkerStart(const PendingFrame& current, TrackedFrame*
     record->inliers = tracked.inliers;
     record->marker_ids = pose.marker_ids;
     record->marker_rms_px = pose.rms_px;
+    SetSupport(map, current, {}, pose.camera_from_world, record);
     StartTracking(m, keyframe, tracked.inliers, pose.camera_from_world);
     return true;
   }
@@ -163,6 +187,7 @@ bool MonocularTracker::TryMarkerStart(const PendingFrame& current, TrackedFrame*
   record->inliers = 4;
   record->marker_ids = {seed->id};
   record->marker_rms_px = seed->rms_px;
+  SetSupport(map, current, {}, camera_from_world, record);
   StartTracking(map_index, keyframe, 4, camera_from_world);
   return true;
 }
@@ -213,16 +238,26 @@ void MonocularTracker::TryInitialize(const PendingFrame& current, TrackedFrame* 
                          std::to_string(two_view.parallax_deg) + " deg, from frame " +
                          std::to_string(init_reference_->frame)});
   // The reference frame's pose is a measurement too (its keyframe): publish it.
+  const auto keyframe_matches = [&](KeyFrameId k) {
+    std::vector<std::pair<int, MapPointId>> observed;
+    const std::vector<MapPointId>& points = map.keyframe(k).point_of_keypoint;
+    for (size_t i = 0; i < points.size(); ++i)
+      if (points[i].valid()) observed.push_back({static_cast<int>(i), points[i]});
+    return observed;
+  };
   for (TrackedFrame& earlier : frames_) {
     if (earlier.frame != init_reference_->frame) continue;
     earlier.map = map_index;
     earlier.reason = "ok";
     earlier.source = "orb";
+    earlier.inliers = two_view.num_points;
+    SetSupport(map, *init_reference_, keyframe_matches(k0), map.keyframe(k0).camera_from_world, &earlier);
   }
   record->map = map_index;
   record->reason = "ok";
   record->source = "orb";
   record->inliers = two_view.num_points;
+  SetSupport(map, current, keyframe_matches(k1), map.keyframe(k1).camera_from_world, record);
   map.mutable_keyframe(k0).markers = init_reference_->markers;
   map.mutable_keyframe(k1).markers = current.markers;
   StartTracking(map_index, k1, two_view.num_points, map.keyframe(k1).camera_from_world);
@@ -429,6 +464,7 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
   record->reason = "ok";
   record->source = source;
   record->inliers = tracked.inliers;
+  SetSupport(map, current, tracked.inlier_matches, tracked.camera_from_world, record);
   ++frames_since_keyframe_;
   bool need_keyframe = false;
   if (seeded) {

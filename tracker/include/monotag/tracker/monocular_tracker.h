@@ -86,6 +86,8 @@ struct TrackedFrame {
   bool metric_at_capture = false;  // the map was metric when the frame was tracked
   std::vector<int> marker_ids;     // registered anchors that supported the pose
   double marker_rms_px = 0.0;
+  double rms_px = 0.0;      // support of the pose (pose_support.h): every observation carrying it
+  double confidence = 0.0;
 };
 
 // A frame's image evidence, extracted before the tracker sees it: a pure function of the
@@ -172,6 +174,10 @@ class MonocularTracker {
   bool RefineWithAnchors(const Map& map, const PendingFrame& current, FrameTrackingResult* tracked, std::string* source,
                          TrackedFrame* record) const;
   KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
+  // The record's rms_px and confidence from the ORB matches and the anchors (record's
+  // marker_ids) that carry `camera_from_world`.
+  void SetSupport(const Map& map, const PendingFrame& frame, const std::vector<std::pair<int, MapPointId>>& matches,
+                  const Rigid3d& camera_from_world, TrackedFrame* record) const;
   std::vector<MapPointId> LocalPoints(const Map& map) const;
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
   // After a loss: descriptor matching against recent keyframes, PnP RANSAC on bearings, then
