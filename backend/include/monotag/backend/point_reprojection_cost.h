@@ -37,31 +37,36 @@ struct PointCostBase<PointCostBlocks::kFixedCamera> {
   using Type = ceres::SizedCostFunction<2, 3>;
 };
 
-// p = X + 2w (v x X) + 2 v x (v x X): ceres::UnitQuaternionRotatePoint, with its derivatives.
-struct RotatedPoint {
-  Eigen::Vector3d value;
-  Eigen::Matrix<double, 3, 4> d_q;  // columns x y z w
-  Eigen::Matrix3d d_point;
-};
-
+// p = X + 2w (v x X) + 2 v x (v x X): ceres::UnitQuaternionRotatePoint, and its
+// derivatives apart: a cost evaluation without Jacobians (every trust-region step's trial)
+// and the blocks held constant need none of them.
 inline Eigen::Matrix3d Skew(const Eigen::Vector3d& a) {
   Eigen::Matrix3d m;
   m << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
   return m;
 }
 
-inline RotatedPoint Rotate(const double* q_xyzw, const Eigen::Vector3d& x) {
+inline Eigen::Vector3d RotatePoint(const double* q_xyzw, const Eigen::Vector3d& x) {
+  const Eigen::Vector3d v(q_xyzw[0], q_xyzw[1], q_xyzw[2]);
+  const Eigen::Vector3d vx = v.cross(x);
+  return x + 2.0 * q_xyzw[3] * vx + 2.0 * v.cross(vx);
+}
+
+// d p / d q, columns x y z w.
+inline Eigen::Matrix<double, 3, 4> RotatedPointByQuaternion(const double* q_xyzw, const Eigen::Vector3d& x) {
   const Eigen::Vector3d v(q_xyzw[0], q_xyzw[1], q_xyzw[2]);
   const double w = q_xyzw[3];
-  RotatedPoint r;
-  const Eigen::Vector3d vx = v.cross(x);
-  r.value = x + 2.0 * w * vx + 2.0 * v.cross(vx);
-  r.d_q.leftCols<3>() = -2.0 * w * Skew(x) + 2.0 * (v.dot(x) * Eigen::Matrix3d::Identity() + v * x.transpose() -
-                                                   2.0 * x * v.transpose());
-  r.d_q.col(3) = 2.0 * vx;
-  const Eigen::Matrix3d sv = Skew(v);
-  r.d_point = Eigen::Matrix3d::Identity() + 2.0 * w * sv + 2.0 * sv * sv;
-  return r;
+  Eigen::Matrix<double, 3, 4> d_q;
+  d_q.leftCols<3>() = -2.0 * w * Skew(x) + 2.0 * (v.dot(x) * Eigen::Matrix3d::Identity() + v * x.transpose() -
+                                                 2.0 * x * v.transpose());
+  d_q.col(3) = 2.0 * v.cross(x);
+  return d_q;
+}
+
+// d p / d X: the rotation matrix.
+inline Eigen::Matrix3d RotatedPointByPoint(const double* q_xyzw) {
+  const Eigen::Matrix3d sv = Skew(Eigen::Vector3d(q_xyzw[0], q_xyzw[1], q_xyzw[2]));
+  return Eigen::Matrix3d::Identity() + 2.0 * q_xyzw[3] * sv + 2.0 * sv * sv;
 }
 
 }  // namespace internal
@@ -91,8 +96,7 @@ class PointReprojectionCost : public internal::PointCostBase<kBlocks>::Type {
       t = parameters[1];
       if constexpr (kBlocks == PointCostBlocks::kPoseAndPoint) x = Eigen::Map<const Eigen::Vector3d>(parameters[2]);
     }
-    const internal::RotatedPoint rotated = internal::Rotate(q, x);
-    const Eigen::Vector3d camera = rotated.value + Eigen::Vector3d(t[0], t[1], t[2]);
+    const Eigen::Vector3d camera = internal::RotatePoint(q, x) + Eigen::Vector3d(t[0], t[1], t[2]);
 
     if (!jacobians) {  // the cost alone: no jets
       const double point[3] = {camera.x(), camera.y(), camera.z()};
@@ -119,11 +123,12 @@ class PointReprojectionCost : public internal::PointCostBase<kBlocks>::Type {
       jacobian = value;
     };
     if constexpr (kBlocks == PointCostBlocks::kFixedCamera) {
-      write(0, (d_camera * rotated.d_point).eval());
+      write(0, (d_camera * internal::RotatedPointByPoint(q)).eval());
     } else {
-      write(0, (d_camera * rotated.d_q).eval());
+      if (jacobians[0]) write(0, (d_camera * internal::RotatedPointByQuaternion(q, x)).eval());
       write(1, d_camera);
-      if constexpr (kBlocks == PointCostBlocks::kPoseAndPoint) write(2, (d_camera * rotated.d_point).eval());
+      if constexpr (kBlocks == PointCostBlocks::kPoseAndPoint)
+        if (jacobians[2]) write(2, (d_camera * internal::RotatedPointByPoint(q)).eval());
     }
     return true;
   }
