@@ -7,6 +7,7 @@
 namespace monotag {
 
 KeyFrameId Map::AddKeyFrame(KeyFrame keyframe) {
+  ++structure_version_;
   keyframe.id = KeyFrameId(next_keyframe_++);
   keyframe.point_of_keypoint.assign(keyframe.keypoints.size(), MapPointId());
   keyframe.parent = KeyFrameId();
@@ -18,6 +19,7 @@ KeyFrameId Map::AddKeyFrame(KeyFrame keyframe) {
 }
 
 MapPointId Map::AddMapPoint(const Eigen::Vector3d& position_world, const OrbDescriptor& descriptor, KeyFrameId reference) {
+  ++structure_version_;
   MapPoint point;
   point.id = MapPointId(next_point_++);
   point.position_world = position_world;
@@ -29,6 +31,7 @@ MapPointId Map::AddMapPoint(const Eigen::Vector3d& position_world, const OrbDesc
 }
 
 void Map::AddObservation(KeyFrameId keyframe, int index, MapPointId point) {
+  ++structure_version_;
   KeyFrame& kf = mutable_keyframe(keyframe);
   MapPoint& mp = mutable_map_point(point);
   MONOTAG_CHECK(index >= 0 && index < static_cast<int>(kf.keypoints.size()), "keypoint index out of range");
@@ -39,6 +42,7 @@ void Map::AddObservation(KeyFrameId keyframe, int index, MapPointId point) {
 }
 
 void Map::RemoveObservation(KeyFrameId keyframe, MapPointId point) {
+  ++structure_version_;
   KeyFrame& kf = mutable_keyframe(keyframe);
   MapPoint& mp = mutable_map_point(point);
   const auto it = mp.observations.find(keyframe);
@@ -48,6 +52,7 @@ void Map::RemoveObservation(KeyFrameId keyframe, MapPointId point) {
 }
 
 void Map::EraseMapPoint(MapPointId point) {
+  ++structure_version_;
   const MapPoint& mp = map_point(point);
   for (const auto& [keyframe, index] : mp.observations) mutable_keyframe(keyframe).point_of_keypoint[index] = MapPointId();
   points_.erase(point);
@@ -55,6 +60,7 @@ void Map::EraseMapPoint(MapPointId point) {
 
 void Map::ReplaceMapPoint(MapPointId from, MapPointId to) {
   if (from == to) return;
+  ++structure_version_;
   const std::map<KeyFrameId, int> observations = map_point(from).observations;
   for (const auto& [keyframe, index] : observations) {
     RemoveObservation(keyframe, from);
@@ -69,6 +75,7 @@ void Map::ScaleFrameAnchors(KeyFrameId reference, double factor) {
 }
 
 void Map::UpdateConnections(KeyFrameId keyframe) {
+  ++structure_version_;
   KeyFrame& kf = mutable_keyframe(keyframe);
   std::map<KeyFrameId, int> counts;
   for (const MapPointId& point : kf.point_of_keypoint) {
@@ -101,6 +108,7 @@ std::vector<KeyFrameId> Map::CovisibleKeyFrames(KeyFrameId keyframe, int min_wei
 }
 
 void Map::EraseKeyFrame(KeyFrameId keyframe) {
+  ++structure_version_;
   MONOTAG_CHECK(keyframe != keyframes_.begin()->first, "the root keyframe cannot be erased");
   KeyFrame& kf = mutable_keyframe(keyframe);
   for (size_t i = 0; i < kf.point_of_keypoint.size(); ++i)
@@ -193,6 +201,8 @@ void Map::ApplySimilarity(const Sim3d& new_from_old) {
 
 Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
   MONOTAG_CHECK(other != this, "a map cannot absorb itself");
+  ++structure_version_;
+  ++other->structure_version_;
   MONOTAG_CHECK(HasKeyFrame(attach_to), "unknown keyframe to attach to");
   AbsorbedIds ids;
   for (const auto& [id, kf] : other->keyframes_) ids.keyframes[id] = KeyFrameId(next_keyframe_++);

@@ -54,8 +54,16 @@ KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PendingFrame& frame, c
   return id;
 }
 
-std::vector<MapPointId> MonocularTracker::LocalPoints(const Map& map) const {
-  return LocalPointsAround(map, reference_keyframe_);
+const std::vector<MapPointId>& MonocularTracker::LocalPoints(const Map& map) {
+  LocalPointsCache& cache = local_points_;
+  if (cache.points.empty() || cache.map != map.id() || cache.structure_version != map.structure_version() ||
+      cache.centre != reference_keyframe_) {
+    cache.points = LocalPointsAround(map, reference_keyframe_);
+    cache.map = map.id();
+    cache.structure_version = map.structure_version();
+    cache.centre = reference_keyframe_;
+  }
+  return cache.points;
 }
 
 std::vector<MapPointId> MonocularTracker::LocalPointsAround(const Map& map, KeyFrameId centre) const {

@@ -92,6 +92,9 @@ class Map {
   MapId id() const { return id_; }
   int revision() const { return revision_; }
   void BumpRevision() { ++revision_; }
+  // Changes with every edit of the structure (keyframes, observations, points, covisibility),
+  // not with values: what caches of local structure compare against.
+  uint64_t structure_version() const { return structure_version_; }
 
   KeyFrameId AddKeyFrame(KeyFrame keyframe);  // assigns the id, links it into the tree later
   MapPointId AddMapPoint(const Eigen::Vector3d& position_world, const OrbDescriptor& descriptor, KeyFrameId reference);
@@ -157,6 +160,7 @@ class Map {
  private:
   MapId id_;
   int revision_ = 0;
+  uint64_t structure_version_ = 0;
   KeyFrameId::ValueType next_keyframe_ = 0;
   MapPointId::ValueType next_point_ = 0;
   std::map<KeyFrameId, KeyFrame> keyframes_;
@@ -169,7 +173,7 @@ class Map {
   const KeyFrame& keyframe_at(KeyFrameId id) const;
 };
 
-// Several maps: a persistent loss starts a new one; merges come with the Atlas issue.
+// Several maps: a persistent loss starts a new one; verified matches merge two (map_merging.h).
 // The name a map has in outputs and events: "map_<index in the Atlas>".
 std::string MapName(int index);
 

@@ -178,7 +178,9 @@ class MonocularTracker {
   // marker_ids) that carry `camera_from_world`.
   void SetSupport(const Map& map, const PendingFrame& frame, const std::vector<std::pair<int, MapPointId>>& matches,
                   const Rigid3d& camera_from_world, TrackedFrame* record) const;
-  std::vector<MapPointId> LocalPoints(const Map& map) const;
+  // The points of the reference keyframe and its most covisible ones; kept until the map's
+  // structure or the reference keyframe changes (keyframes come every few frames).
+  const std::vector<MapPointId>& LocalPoints(const Map& map);
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
   // After a loss: descriptor matching against recent keyframes, PnP RANSAC on bearings, then
   // tracking from that pose. Returns the tracking result (ok = relocalised).
@@ -196,6 +198,12 @@ class MonocularTracker {
   bool tracking_ = false;
   int current_map_ = -1;
   std::optional<PendingFrame> init_reference_;
+  struct LocalPointsCache {
+    MapId map;
+    uint64_t structure_version = 0;
+    KeyFrameId centre;
+    std::vector<MapPointId> points;
+  } local_points_;
   KeyFrameId reference_keyframe_;
   int reference_tracked_ = 0;
   int frames_since_keyframe_ = 0;
