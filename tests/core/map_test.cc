@@ -45,6 +45,41 @@ TEST(Map, CovisibilityIsSymmetricAndTheTreeFollowsIt) {
   EXPECT_THROW(f.map.AddObservation(f.kfs[0], 0, f.points[0]), RunError);
 }
 
+// Caches of local structure (the tracker's local points) rely on this version.
+TEST(Map, StructureVersionChangesWithStructureNotWithValues) {
+  Fixture f;
+  uint64_t version = f.map.structure_version();
+  const auto changed = [&] {
+    const bool result = f.map.structure_version() != version;
+    version = f.map.structure_version();
+    return result;
+  };
+  f.map.mutable_keyframe(f.kfs[1]).camera_from_world.translation.x() += 1.0;
+  f.map.mutable_map_point(f.points[0]).position_world.z() += 1.0;
+  f.map.BumpRevision();
+  EXPECT_FALSE(changed());
+  f.map.RemoveObservation(f.kfs[0], f.points[0]);
+  EXPECT_TRUE(changed());
+  f.map.AddObservation(f.kfs[0], 0, f.points[0]);
+  EXPECT_TRUE(changed());
+  f.map.UpdateConnections(f.kfs[0]);
+  EXPECT_TRUE(changed());
+  f.map.ReplaceMapPoint(f.points[1], f.points[2]);
+  EXPECT_TRUE(changed());
+  f.map.EraseMapPoint(f.points[3]);
+  EXPECT_TRUE(changed());
+  f.map.AddKeyFrame(MakeKeyFrame(50, 0.5, 20));
+  EXPECT_TRUE(changed());
+  f.map.EraseKeyFrame(f.kfs[3]);
+  EXPECT_TRUE(changed());
+  Map other{MapId(1)};
+  other.AddKeyFrame(MakeKeyFrame(60, 0.6, 20));
+  const uint64_t other_version = other.structure_version();
+  f.map.Absorb(&other, f.kfs[0]);
+  EXPECT_TRUE(changed());
+  EXPECT_NE(other.structure_version(), other_version);
+}
+
 TEST(Map, FramesFollowTheirReferenceKeyFrameExactlyOnce) {
   Fixture f;
   const Rigid3d camera_from_reference(Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitY())),
