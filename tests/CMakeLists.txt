@@ -15,7 +15,7 @@ function(monotag_add_test name)
 endfunction()
 
 monotag_add_test(core_test
-  SOURCES core/geometry_test.cc core/camera_test.cc core/trajectory_test.cc core/file_io_test.cc core/map_test.cc
+  SOURCES core/geometry_test.cc core/camera_test.cc core/trajectory_test.cc core/file_io_test.cc core/map_test.cc core/flat_map_test.cc
     core/prefetch_queue_test.cc
   LIBS monotag::core opencv_core opencv_calib3d)
 

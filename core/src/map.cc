@@ -61,7 +61,7 @@ void Map::EraseMapPoint(MapPointId point) {
 void Map::ReplaceMapPoint(MapPointId from, MapPointId to) {
   if (from == to) return;
   ++structure_version_;
-  const std::map<KeyFrameId, int> observations = map_point(from).observations;
+  const FlatMap<KeyFrameId, int> observations = map_point(from).observations;
   for (const auto& [keyframe, index] : observations) {
     RemoveObservation(keyframe, from);
     if (!map_point(to).observations.count(keyframe)) AddObservation(keyframe, index, to);
@@ -77,7 +77,7 @@ void Map::ScaleFrameAnchors(KeyFrameId reference, double factor) {
 void Map::UpdateConnections(KeyFrameId keyframe) {
   ++structure_version_;
   KeyFrame& kf = mutable_keyframe(keyframe);
-  std::map<KeyFrameId, int> counts;
+  FlatMap<KeyFrameId, int> counts;
   for (const MapPointId& point : kf.point_of_keypoint) {
     if (!point.valid()) continue;
     for (const auto& [other, index] : map_point(point).observations)
@@ -217,7 +217,7 @@ Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
     std::set<KeyFrameId> children;
     for (const KeyFrameId c : kf.children) children.insert(keyframe_id(c));
     kf.children = children;
-    std::map<KeyFrameId, int> covisibility;
+    FlatMap<KeyFrameId, int> covisibility;
     for (const auto& [k, w] : kf.covisibility) covisibility[keyframe_id(k)] = w;
     kf.covisibility = covisibility;
     std::set<KeyFrameId> loops;
@@ -230,7 +230,7 @@ Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
   for (auto& [old_id, point] : other->points_) {
     point.id = ids.points.at(old_id);
     point.reference = keyframe_id(point.reference);
-    std::map<KeyFrameId, int> observations;
+    FlatMap<KeyFrameId, int> observations;
     for (const auto& [k, index] : point.observations) observations[keyframe_id(k)] = index;
     point.observations = observations;
     const MapPointId new_id = point.id;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "monotag/core/descriptor.h"
+#include "monotag/core/flat_map.h"
 #include "monotag/core/ids.h"
 #include "monotag/core/rigid3.h"
 #include "monotag/core/sim3.h"
@@ -33,7 +34,7 @@ struct MapPoint {
   MapPointId id;
   Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
   OrbDescriptor descriptor{};  // the most representative of its observations
-  std::map<KeyFrameId, int> observations;  // keyframe -> keypoint index
+  FlatMap<KeyFrameId, int> observations;  // keyframe -> keypoint index
   KeyFrameId reference;                    // the keyframe that created it
   int times_visible = 0;  // predicted in view
   int times_found = 0;    // actually matched
@@ -72,7 +73,7 @@ struct KeyFrame {
   std::vector<MapPointId> point_of_keypoint;  // invalid id where no map point
   KeyFrameId parent;                          // spanning tree (invalid for the root)
   std::set<KeyFrameId> children;
-  std::map<KeyFrameId, int> covisibility;     // shared map points with other keyframes
+  FlatMap<KeyFrameId, int> covisibility;      // shared map points with other keyframes
   std::set<KeyFrameId> loop_edges;
   std::vector<KeyFrameMarker> markers;
 };
