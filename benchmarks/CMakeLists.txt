@@ -19,7 +19,3 @@ target_link_libraries(orb_benchmark PRIVATE monotag::frontend monotag::synth ope
 
 add_executable(place_recognition_benchmark place_recognition_benchmark.cc)
 target_link_libraries(place_recognition_benchmark PRIVATE monotag::tracker monotag::synth monotag::frontend monotag_warnings)
-add_executable(probe_kp probe_kp.cc)
-target_link_libraries(probe_kp PRIVATE monotag::frontend opencv_core opencv_imgcodecs opencv_imgproc)
-add_executable(probe_gt probe_gt.cc)
-target_link_libraries(probe_gt PRIVATE monotag::tracker monotag::frontend)
