@@ -77,12 +77,18 @@ void Map::ScaleFrameAnchors(KeyFrameId reference, double factor) {
 void Map::UpdateConnections(KeyFrameId keyframe) {
   ++structure_version_;
   KeyFrame& kf = mutable_keyframe(keyframe);
-  FlatMap<KeyFrameId, int> counts;
+  // Shared points counted in an array by keyframe id: a keyframe's ~1000 points times their
+  // observers would otherwise be as many searches.
+  std::vector<int> shared(static_cast<size_t>(next_keyframe_), 0);
+  std::vector<KeyFrameId> sharing;
   for (const MapPointId& point : kf.point_of_keypoint) {
     if (!point.valid()) continue;
     for (const auto& [other, index] : map_point(point).observations)
-      if (other != keyframe) ++counts[other];
+      if (other != keyframe && shared[static_cast<size_t>(other.value())]++ == 0) sharing.push_back(other);
   }
+  std::sort(sharing.begin(), sharing.end());
+  FlatMap<KeyFrameId, int> counts;
+  for (const KeyFrameId other : sharing) counts[other] = shared[static_cast<size_t>(other.value())];
   // Symmetric weights: drop stale edges, then set the new ones on both sides.
   for (const auto& [other, weight] : kf.covisibility)
     if (HasKeyFrame(other)) mutable_keyframe(other).covisibility.erase(keyframe);

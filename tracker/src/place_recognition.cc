@@ -20,7 +20,7 @@ KeyFrameIndex::KeyFrameIndex(const PlaceRecognitionOptions& options) : tables_(o
 
 uint32_t KeyFrameIndex::Key(int table, const OrbDescriptor& descriptor) const {
   uint32_t key = 0;
-  for (const int bit : bit_positions_[table]) key = (key << 1) | ((descriptor[bit / 8] >> (bit % 8)) & 1u);
+  for (const int bit : bit_positions_[table]) key = (key << 1) | ((descriptor[bit >> 3] >> (bit & 7)) & 1u);
   return key;
 }
 
@@ -47,7 +47,9 @@ void KeyFrameIndex::Remove(KeyFrameId keyframe, const std::vector<OrbDescriptor>
 
 std::map<KeyFrameId, double> KeyFrameIndex::Scores(const std::vector<OrbDescriptor>& descriptors) const {
   // Inverse document frequency: a key most keyframes share says nothing about the place.
-  std::map<KeyFrameId, double> score;
+  // Sums by keyframe id in a flat array (the same additions in the same order as a map's).
+  std::vector<double> sum;
+  std::vector<char> touched;
   const double n = static_cast<double>(std::max<size_t>(1, keyframes_));
   for (const OrbDescriptor& d : descriptors)
     for (size_t t = 0; t < tables_.size(); ++t) {
@@ -55,8 +57,19 @@ std::map<KeyFrameId, double> KeyFrameIndex::Scores(const std::vector<OrbDescript
       if (it == tables_[t].end()) continue;
       const double weight = std::log(n / static_cast<double>(it->second.size()));
       if (weight <= 0.0) continue;
-      for (const KeyFrameId k : it->second) score[k] += weight;
+      for (const KeyFrameId k : it->second) {
+        const size_t slot = static_cast<size_t>(k.value());
+        if (slot >= sum.size()) {
+          sum.resize(slot + 1, 0.0);
+          touched.resize(slot + 1, 0);
+        }
+        sum[slot] += weight;
+        touched[slot] = 1;
+      }
     }
+  std::map<KeyFrameId, double> score;
+  for (size_t slot = 0; slot < sum.size(); ++slot)
+    if (touched[slot]) score.emplace_hint(score.end(), KeyFrameId(static_cast<KeyFrameId::ValueType>(slot)), sum[slot]);
   return score;
 }
 
