@@ -1,7 +1,9 @@
 #include "monotag/frontend/orb_matcher.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 
@@ -14,19 +16,29 @@ struct Best {
   int second = std::numeric_limits<int>::max();
 };
 
-std::vector<Best> BestMatches(const std::vector<OrbDescriptor>& from, const std::vector<OrbDescriptor>& to) {
+void Update(Best* b, int index, int d) {
+  if (d < b->distance) {
+    b->second = b->distance;
+    b->distance = d;
+    b->index = index;
+  } else if (d < b->second) {
+    b->second = d;
+  }
+}
+
+// The best and second-best match of every `from` descriptor among `to`, and with
+// `backward`, of every `to` descriptor among `from` from the same distances (each direction
+// sees its candidates in index order, as two separate passes would).
+std::vector<Best> BestMatches(const std::vector<OrbDescriptor>& from, const std::vector<OrbDescriptor>& to,
+                              std::vector<Best>* backward = nullptr) {
   std::vector<Best> best(from.size());
+  if (backward) backward->assign(to.size(), Best());
   for (size_t i = 0; i < from.size(); ++i) {
     Best& b = best[i];
     for (size_t j = 0; j < to.size(); ++j) {
       const int d = HammingDistance(from[i], to[j]);
-      if (d < b.distance) {
-        b.second = b.distance;
-        b.distance = d;
-        b.index = static_cast<int>(j);
-      } else if (d < b.second) {
-        b.second = d;
-      }
+      Update(&b, static_cast<int>(j), d);
+      if (backward) Update(&(*backward)[j], static_cast<int>(i), d);
     }
   }
   return best;
@@ -36,9 +48,8 @@ std::vector<Best> BestMatches(const std::vector<OrbDescriptor>& from, const std:
 
 std::vector<DescriptorMatch> MatchBruteForce(const std::vector<OrbDescriptor>& first,
                                              const std::vector<OrbDescriptor>& second, const BruteForceOptions& options) {
-  const std::vector<Best> forward = BestMatches(first, second);
   std::vector<Best> backward;
-  if (options.mutual) backward = BestMatches(second, first);
+  const std::vector<Best> forward = BestMatches(first, second, options.mutual ? &backward : nullptr);
   std::vector<DescriptorMatch> matches;
   for (size_t i = 0; i < forward.size(); ++i) {
     const Best& b = forward[i];
@@ -69,16 +80,29 @@ std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& k
   std::vector<int> cell_start(static_cast<size_t>(cells_x) * cells_y + 1, 0);
   for (const auto& [x, y] : cell_of) ++cell_start[y * cells_x + x + 1];
   for (size_t c = 1; c < cell_start.size(); ++c) cell_start[c] += cell_start[c - 1];
-  std::vector<int> by_cell(keypoints.size());
+  // Each keypoint's index, octave, pixel and descriptor copied in cell order: a window reads
+  // them contiguously.
+  std::vector<int> by_cell(keypoints.size()), octave_by_cell(keypoints.size());
+  std::vector<Eigen::Vector2d> pixel_by_cell(keypoints.size());
+  std::vector<OrbDescriptor> descriptor_by_cell(keypoints.size());
   {
     std::vector<int> next(cell_start.begin(), cell_start.end() - 1);
-    for (size_t i = 0; i < keypoints.size(); ++i)
-      by_cell[next[cell_of[i].second * cells_x + cell_of[i].first]++] = static_cast<int>(i);
+    for (size_t i = 0; i < keypoints.size(); ++i) {
+      const int j = next[cell_of[i].second * cells_x + cell_of[i].first]++;
+      by_cell[j] = static_cast<int>(i);
+      octave_by_cell[j] = keypoints[i].octave;
+      pixel_by_cell[j] = keypoints[i].pixel;
+      descriptor_by_cell[j] = descriptors[i];
+    }
   }
+  std::array<double, 16> radius_at_octave;
+  for (int octave = 0; octave < 16; ++octave) radius_at_octave[octave] = options.radius_px * std::pow(options.scale_factor, octave);
   std::vector<DescriptorMatch> claim(keypoints.size(), {-1, -1, std::numeric_limits<int>::max()});  // best per keypoint
   for (int p = 0; p < static_cast<int>(points.size()); ++p) {
     const ProjectedPoint& point = points[p];
-    const double radius = options.radius_px * std::pow(options.scale_factor, point.predicted_octave);
+    const double radius = point.predicted_octave >= 0 && point.predicted_octave < 16
+                              ? radius_at_octave[point.predicted_octave]
+                              : options.radius_px * std::pow(options.scale_factor, point.predicted_octave);
     const int x0 = std::max(0, static_cast<int>(std::floor((point.pixel.x() - radius) / kCell)));
     const int x1 = std::min(cells_x - 1, static_cast<int>(std::floor((point.pixel.x() + radius) / kCell)));
     const int y0 = std::max(0, static_cast<int>(std::floor((point.pixel.y() - radius) / kCell)));
@@ -88,14 +112,13 @@ std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& k
       for (int gx = x0; gx <= x1; ++gx) {
         const int cell = gy * cells_x + gx;
         for (int j = cell_start[cell]; j < cell_start[cell + 1]; ++j) {
-          const int k = by_cell[j];
-          if (std::abs(keypoints[k].octave - point.predicted_octave) > options.octave_tolerance) continue;
-          if ((keypoints[k].pixel - point.pixel).squaredNorm() > radius * radius) continue;
-          const int d = HammingDistance(point.descriptor, descriptors[k]);
+          if (std::abs(octave_by_cell[j] - point.predicted_octave) > options.octave_tolerance) continue;
+          if ((pixel_by_cell[j] - point.pixel).squaredNorm() > radius * radius) continue;
+          const int d = HammingDistance(point.descriptor, descriptor_by_cell[j]);
           if (d < best_distance) {
             second = best_distance;
             best_distance = d;
-            best = k;
+            best = by_cell[j];
           } else if (d < second) {
             second = d;
           }
@@ -120,6 +143,22 @@ std::vector<DescriptorMatch> MatchEpipolar(const std::vector<OrbDescriptor>& des
                                            const Rigid3d& second_from_first, const EpipolarMatchOptions& options) {
   const Eigen::Vector3d t = second_from_first.translation;
   const double sin_limit = std::sin(options.max_epipolar_angle_rad);
+  // The second view's projectable bearings in single-precision columns: a first pass over
+  // them in float keeps every bearing within the limit plus a margin far above float
+  // rounding (unit vectors: ~1e-7), the exact test in double then decides as before.
+  const int n2 = static_cast<int>(descriptors2.size());
+  std::vector<int> projectable;
+  std::vector<float> bx, by, bz;
+  for (int j = 0; j < n2; ++j) {
+    if (bearings2[j].squaredNorm() < 0.5) continue;
+    projectable.push_back(j);
+    bx.push_back(static_cast<float>(bearings2[j].x()));
+    by.push_back(static_cast<float>(bearings2[j].y()));
+    bz.push_back(static_cast<float>(bearings2[j].z()));
+  }
+  const float coarse_limit = static_cast<float>(sin_limit) + 1e-4f;
+  std::vector<uint8_t> inside(projectable.size() + 8, 0);  // padded for the 8-byte reads
+  std::vector<int> near;
   std::map<int, DescriptorMatch> by_second;
   for (int i = 0; i < static_cast<int>(descriptors1.size()); ++i) {
     if (bearings1[i].squaredNorm() < 0.5) continue;  // not projectable
@@ -127,9 +166,21 @@ std::vector<DescriptorMatch> MatchEpipolar(const std::vector<OrbDescriptor>& des
     const Eigen::Vector3d normal = t.cross(second_from_first.rotation * bearings1[i]);
     if (normal.norm() < 1e-9) continue;
     const Eigen::Vector3d n = normal.normalized();
+    const float nx = static_cast<float>(n.x()), ny = static_cast<float>(n.y()), nz = static_cast<float>(n.z());
+    // A branch-free pass the compiler vectorises, then the few bearings inside, 8 at a time.
+    for (size_t c = 0; c < projectable.size(); ++c)
+      inside[c] = std::abs(nx * bx[c] + ny * by[c] + nz * bz[c]) <= coarse_limit;
+    near.clear();
+    for (size_t c = 0; c < projectable.size(); c += 8) {
+      uint64_t any;
+      std::memcpy(&any, inside.data() + c, 8);
+      if (any == 0) continue;
+      for (size_t k = c; k < c + 8 && k < projectable.size(); ++k)
+        if (inside[k]) near.push_back(projectable[k]);
+    }
     int best = -1, best_distance = std::numeric_limits<int>::max(), second = std::numeric_limits<int>::max();
-    for (int j = 0; j < static_cast<int>(descriptors2.size()); ++j) {
-      if (bearings2[j].squaredNorm() < 0.5 || std::abs(n.dot(bearings2[j])) > sin_limit) continue;
+    for (const int j : near) {
+      if (std::abs(n.dot(bearings2[j])) > sin_limit) continue;
       const int d = HammingDistance(descriptors1[i], descriptors2[j]);
       if (d < best_distance) {
         second = best_distance;
