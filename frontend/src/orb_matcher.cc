@@ -26,17 +26,48 @@ void Update(Best* b, int index, int d) {
   }
 }
 
+// Descriptor distances: the portable bit count, and POPCNT where the CPU has it (every
+// x86-64 CPU since about 2008; the build targets baseline x86-64, which lacks it). The
+// matchers below are instantiated with each and the choice is made once at run time; both
+// count the same bits, so results are identical.
+struct PortableDistance {
+  static int Of(const OrbDescriptor& a, const OrbDescriptor& b) { return HammingDistance(a, b); }
+};
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define MONOTAG_POPCNT_DISPATCH 1
+struct PopcntDistance {
+  [[gnu::always_inline]] static inline int Of(const OrbDescriptor& a, const OrbDescriptor& b) {
+    int distance = 0;
+    for (size_t i = 0; i < a.size(); i += 8) {
+      uint64_t x, y;
+      std::memcpy(&x, a.data() + i, 8);
+      std::memcpy(&y, b.data() + i, 8);
+      distance += __builtin_popcountll(x ^ y);
+    }
+    return distance;
+  }
+};
+
+bool CpuHasPopcnt() {
+  static const bool has = __builtin_cpu_supports("popcnt");
+  return has;
+}
+#endif
+
 // The best and second-best match of every `from` descriptor among `to`, and with
 // `backward`, of every `to` descriptor among `from` from the same distances (each direction
 // sees its candidates in index order, as two separate passes would).
-std::vector<Best> BestMatches(const std::vector<OrbDescriptor>& from, const std::vector<OrbDescriptor>& to,
-                              std::vector<Best>* backward = nullptr) {
+template <typename Distance>
+[[gnu::always_inline]] inline std::vector<Best> BestMatches(const std::vector<OrbDescriptor>& from,
+                                                            const std::vector<OrbDescriptor>& to,
+                                                            std::vector<Best>* backward) {
   std::vector<Best> best(from.size());
   if (backward) backward->assign(to.size(), Best());
   for (size_t i = 0; i < from.size(); ++i) {
     Best& b = best[i];
     for (size_t j = 0; j < to.size(); ++j) {
-      const int d = HammingDistance(from[i], to[j]);
+      const int d = Distance::Of(from[i], to[j]);
       Update(&b, static_cast<int>(j), d);
       if (backward) Update(&(*backward)[j], static_cast<int>(i), d);
     }
@@ -44,12 +75,12 @@ std::vector<Best> BestMatches(const std::vector<OrbDescriptor>& from, const std:
   return best;
 }
 
-}  // namespace
-
-std::vector<DescriptorMatch> MatchBruteForce(const std::vector<OrbDescriptor>& first,
-                                             const std::vector<OrbDescriptor>& second, const BruteForceOptions& options) {
+template <typename Distance>
+[[gnu::always_inline]] inline std::vector<DescriptorMatch> MatchBruteForceWith(const std::vector<OrbDescriptor>& first,
+                                                                               const std::vector<OrbDescriptor>& second,
+                                                                               const BruteForceOptions& options) {
   std::vector<Best> backward;
-  const std::vector<Best> forward = BestMatches(first, second, options.mutual ? &backward : nullptr);
+  const std::vector<Best> forward = BestMatches<Distance>(first, second, options.mutual ? &backward : nullptr);
   std::vector<DescriptorMatch> matches;
   for (size_t i = 0; i < forward.size(); ++i) {
     const Best& b = forward[i];
@@ -61,10 +92,10 @@ std::vector<DescriptorMatch> MatchBruteForce(const std::vector<OrbDescriptor>& f
   return matches;
 }
 
-std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& keypoints,
-                                               const std::vector<OrbDescriptor>& descriptors,
-                                               const std::vector<ProjectedPoint>& points,
-                                               const ProjectionMatchOptions& options) {
+template <typename Distance>
+[[gnu::always_inline]] inline std::vector<DescriptorMatch> MatchByProjectionWith(
+    const std::vector<OrbKeypoint>& keypoints, const std::vector<OrbDescriptor>& descriptors,
+    const std::vector<ProjectedPoint>& points, const ProjectionMatchOptions& options) {
   // A coarse grid over the keypoints so that each window visits only nearby cells: the
   // keypoints sorted by cell, each cell a range of that order.
   constexpr double kCell = 32.0;
@@ -114,7 +145,7 @@ std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& k
         for (int j = cell_start[cell]; j < cell_start[cell + 1]; ++j) {
           if (std::abs(octave_by_cell[j] - point.predicted_octave) > options.octave_tolerance) continue;
           if ((pixel_by_cell[j] - point.pixel).squaredNorm() > radius * radius) continue;
-          const int d = HammingDistance(point.descriptor, descriptor_by_cell[j]);
+          const int d = Distance::Of(point.descriptor, descriptor_by_cell[j]);
           if (d < best_distance) {
             second = best_distance;
             best_distance = d;
@@ -136,11 +167,11 @@ std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& k
   return matches;
 }
 
-std::vector<DescriptorMatch> MatchEpipolar(const std::vector<OrbDescriptor>& descriptors1,
-                                           const std::vector<Eigen::Vector3d>& bearings1,
-                                           const std::vector<OrbDescriptor>& descriptors2,
-                                           const std::vector<Eigen::Vector3d>& bearings2,
-                                           const Rigid3d& second_from_first, const EpipolarMatchOptions& options) {
+template <typename Distance>
+[[gnu::always_inline]] inline std::vector<DescriptorMatch> MatchEpipolarWith(
+    const std::vector<OrbDescriptor>& descriptors1, const std::vector<Eigen::Vector3d>& bearings1,
+    const std::vector<OrbDescriptor>& descriptors2, const std::vector<Eigen::Vector3d>& bearings2,
+    const Rigid3d& second_from_first, const EpipolarMatchOptions& options) {
   const Eigen::Vector3d t = second_from_first.translation;
   const double sin_limit = std::sin(options.max_epipolar_angle_rad);
   // The second view's projectable bearings in single-precision columns: a first pass over
@@ -181,7 +212,7 @@ std::vector<DescriptorMatch> MatchEpipolar(const std::vector<OrbDescriptor>& des
     int best = -1, best_distance = std::numeric_limits<int>::max(), second = std::numeric_limits<int>::max();
     for (const int j : near) {
       if (std::abs(n.dot(bearings2[j])) > sin_limit) continue;
-      const int d = HammingDistance(descriptors1[i], descriptors2[j]);
+      const int d = Distance::Of(descriptors1[i], descriptors2[j]);
       if (d < best_distance) {
         second = best_distance;
         best_distance = d;
@@ -199,6 +230,60 @@ std::vector<DescriptorMatch> MatchEpipolar(const std::vector<OrbDescriptor>& des
   for (const auto& [j, match] : by_second) matches.push_back(match);
   std::sort(matches.begin(), matches.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return matches;
+}
+
+#ifdef MONOTAG_POPCNT_DISPATCH
+__attribute__((target("popcnt"))) std::vector<DescriptorMatch> MatchBruteForcePopcnt(
+    const std::vector<OrbDescriptor>& first, const std::vector<OrbDescriptor>& second,
+    const BruteForceOptions& options) {
+  return MatchBruteForceWith<PopcntDistance>(first, second, options);
+}
+
+__attribute__((target("popcnt"))) std::vector<DescriptorMatch> MatchByProjectionPopcnt(
+    const std::vector<OrbKeypoint>& keypoints, const std::vector<OrbDescriptor>& descriptors,
+    const std::vector<ProjectedPoint>& points, const ProjectionMatchOptions& options) {
+  return MatchByProjectionWith<PopcntDistance>(keypoints, descriptors, points, options);
+}
+
+__attribute__((target("popcnt"))) std::vector<DescriptorMatch> MatchEpipolarPopcnt(
+    const std::vector<OrbDescriptor>& descriptors1, const std::vector<Eigen::Vector3d>& bearings1,
+    const std::vector<OrbDescriptor>& descriptors2, const std::vector<Eigen::Vector3d>& bearings2,
+    const Rigid3d& second_from_first, const EpipolarMatchOptions& options) {
+  return MatchEpipolarWith<PopcntDistance>(descriptors1, bearings1, descriptors2, bearings2, second_from_first,
+                                           options);
+}
+#endif
+
+}  // namespace
+
+std::vector<DescriptorMatch> MatchBruteForce(const std::vector<OrbDescriptor>& first,
+                                             const std::vector<OrbDescriptor>& second, const BruteForceOptions& options) {
+#ifdef MONOTAG_POPCNT_DISPATCH
+  if (CpuHasPopcnt()) return MatchBruteForcePopcnt(first, second, options);
+#endif
+  return MatchBruteForceWith<PortableDistance>(first, second, options);
+}
+
+std::vector<DescriptorMatch> MatchByProjection(const std::vector<OrbKeypoint>& keypoints,
+                                               const std::vector<OrbDescriptor>& descriptors,
+                                               const std::vector<ProjectedPoint>& points,
+                                               const ProjectionMatchOptions& options) {
+#ifdef MONOTAG_POPCNT_DISPATCH
+  if (CpuHasPopcnt()) return MatchByProjectionPopcnt(keypoints, descriptors, points, options);
+#endif
+  return MatchByProjectionWith<PortableDistance>(keypoints, descriptors, points, options);
+}
+
+std::vector<DescriptorMatch> MatchEpipolar(const std::vector<OrbDescriptor>& descriptors1,
+                                           const std::vector<Eigen::Vector3d>& bearings1,
+                                           const std::vector<OrbDescriptor>& descriptors2,
+                                           const std::vector<Eigen::Vector3d>& bearings2,
+                                           const Rigid3d& second_from_first, const EpipolarMatchOptions& options) {
+#ifdef MONOTAG_POPCNT_DISPATCH
+  if (CpuHasPopcnt()) return MatchEpipolarPopcnt(descriptors1, bearings1, descriptors2, bearings2, second_from_first, options);
+#endif
+  return MatchEpipolarWith<PortableDistance>(descriptors1, bearings1, descriptors2, bearings2, second_from_first,
+                                             options);
 }
 
 }  // namespace monotag
