@@ -126,6 +126,24 @@ template <typename Distance>
       descriptor_by_cell[j] = descriptors[i];
     }
   }
+  // Keypoints come level by level from the extractor, so each cell's range is sorted by
+  // octave too: a window then scans only the octaves it accepts, in the same order as a scan
+  // of the whole cell with the octave test. Other inputs keep that scan.
+  const bool by_octave = std::is_sorted(keypoints.begin(), keypoints.end(),
+                                        [](const OrbKeypoint& a, const OrbKeypoint& b) { return a.octave < b.octave; });
+  int levels = 1;
+  for (const OrbKeypoint& k : keypoints) levels = std::max(levels, k.octave + 1);
+  std::vector<int> octave_start;  // per cell, levels + 1 bounds into the cell's range
+  if (by_octave) {
+    octave_start.resize(static_cast<size_t>(cells_x) * cells_y * (levels + 1));
+    for (int cell = 0; cell < cells_x * cells_y; ++cell) {
+      int j = cell_start[cell];
+      for (int octave = 0; octave <= levels; ++octave) {
+        while (j < cell_start[cell + 1] && octave_by_cell[j] < octave) ++j;
+        octave_start[static_cast<size_t>(cell) * (levels + 1) + octave] = j;
+      }
+    }
+  }
   std::array<double, 16> radius_at_octave;
   for (int octave = 0; octave < 16; ++octave) radius_at_octave[octave] = options.radius_px * std::pow(options.scale_factor, octave);
   std::vector<DescriptorMatch> claim(keypoints.size(), {-1, -1, std::numeric_limits<int>::max()});  // best per keypoint
@@ -142,7 +160,16 @@ template <typename Distance>
     for (int gy = y0; gy <= y1; ++gy) {
       for (int gx = x0; gx <= x1; ++gx) {
         const int cell = gy * cells_x + gx;
-        for (int j = cell_start[cell]; j < cell_start[cell + 1]; ++j) {
+        int begin = cell_start[cell], end = cell_start[cell + 1];
+        if (by_octave) {
+          const int lowest = std::max(0, point.predicted_octave - options.octave_tolerance);
+          const int highest = std::min(levels - 1, point.predicted_octave + options.octave_tolerance);
+          if (lowest > highest) continue;
+          const int* bounds = octave_start.data() + static_cast<size_t>(cell) * (levels + 1);
+          begin = bounds[lowest];
+          end = bounds[highest + 1];
+        }
+        for (int j = begin; j < end; ++j) {
           if (std::abs(octave_by_cell[j] - point.predicted_octave) > options.octave_tolerance) continue;
           if ((pixel_by_cell[j] - point.pixel).squaredNorm() > radius * radius) continue;
           const int d = Distance::Of(point.descriptor, descriptor_by_cell[j]);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "monotag/backend/point_bundle_adjustment.h"
+#include "monotag/core/flat_map.h"
 #include "monotag/frontend/orb_matcher.h"
 
 namespace monotag {
@@ -25,6 +26,13 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
 
   std::vector<ProjectedPoint> projected;
   std::vector<MapPointId> projected_ids;
+  const double log_scale = std::log(options.scale_factor);
+  // The few reference keyframes of the candidates, looked up and inverted once each.
+  struct Reference {
+    const KeyFrame* keyframe;
+    Eigen::Vector3d centre;
+  };
+  FlatMap<KeyFrameId, Reference> references;
   for (const MapPointId id : candidates) {
     const MapPoint& point = map.map_point(id);
     const auto pixel = camera.Project(predicted_camera_from_world * point.position_world);
@@ -32,14 +40,19 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
     // Scale prediction: the point's octave in its reference keyframe, shifted by the change
     // of distance (one octave per factor 1.2).
     int octave = 0;
-    if (map.HasKeyFrame(point.reference) && point.observations.count(point.reference)) {
-      const KeyFrame& reference = map.keyframe(point.reference);
-      const double reference_distance =
-          (point.position_world - reference.camera_from_world.Inverse().translation).norm();
+    if (point.observations.count(point.reference) && map.HasKeyFrame(point.reference)) {
+      auto it = references.find(point.reference);
+      if (it == references.end()) {
+        const KeyFrame& keyframe = map.keyframe(point.reference);
+        references[point.reference] = {&keyframe, keyframe.camera_from_world.Inverse().translation};
+        it = references.find(point.reference);
+      }
+      const Reference& reference = it->second;
+      const double reference_distance = (point.position_world - reference.centre).norm();
       const double distance = (point.position_world - predicted_centre).norm();
-      const int reference_octave = reference.keypoints[point.observations.at(point.reference)].octave;
-      octave = reference_octave + static_cast<int>(std::lround(std::log(reference_distance / distance) /
-                                                                std::log(options.scale_factor)));
+      const int reference_octave = reference.keyframe->keypoints[point.observations.at(point.reference)].octave;
+      octave = reference_octave +
+               static_cast<int>(std::lround(std::log(reference_distance / distance) / log_scale));
       octave = std::max(0, octave);
     }
     projected.push_back({*pixel, octave, point.descriptor});
