@@ -185,6 +185,16 @@ const MapPoint& Map::map_point(MapPointId id) const {
   return it->second;
 }
 
+const MapPoint* Map::FindMapPoint(MapPointId id) const {
+  const auto it = points_.find(id);
+  return it == points_.end() ? nullptr : &it->second;
+}
+
+MapPoint* Map::FindMutableMapPoint(MapPointId id) {
+  const auto it = points_.find(id);
+  return it == points_.end() ? nullptr : &it->second;
+}
+
 MapPoint& Map::mutable_map_point(MapPointId id) {
   const auto it = points_.find(id);
   MONOTAG_CHECK(it != points_.end(), "unknown map point");

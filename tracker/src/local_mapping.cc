@@ -25,7 +25,8 @@ double Chi2(const Camera& camera, const Rigid3d& camera_from_world, const Eigen:
 double MedianSceneDepth(const Map& map, const KeyFrame& keyframe) {
   std::vector<double> depths;
   for (const MapPointId p : keyframe.point_of_keypoint)
-    if (p.valid() && map.HasMapPoint(p)) depths.push_back((keyframe.camera_from_world * map.map_point(p).position_world).z());
+    if (const MapPoint* point = p.valid() ? map.FindMapPoint(p) : nullptr)
+      depths.push_back((keyframe.camera_from_world * point->position_world).z());
   if (depths.empty()) return 0.0;
   std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
   return depths[depths.size() / 2];
@@ -206,7 +207,7 @@ int CullRedundantKeyFrames(Map* map, KeyFrameId newest, const std::set<KeyFrameI
       if (p.valid()) seen.push_back(p);
     map->EraseKeyFrame(k);
     for (const MapPointId p : seen)
-      if (map->HasMapPoint(p) && map->map_point(p).observations.size() < 2) map->EraseMapPoint(p);
+      if (const MapPoint* point = map->FindMapPoint(p); point && point->observations.size() < 2) map->EraseMapPoint(p);
     for (const KeyFrameId n : neighbours) map->UpdateConnections(n);
     refresh();
     ++erased;
@@ -316,7 +317,7 @@ LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vec
     ++result.removed_marker_observations;
   }
   for (const MapPointId p : point_ids)
-    if (map->HasMapPoint(p) && map->map_point(p).observations.size() < 2) map->EraseMapPoint(p);
+    if (const MapPoint* point = map->FindMapPoint(p); point && point->observations.size() < 2) map->EraseMapPoint(p);
   for (const KeyFrameId k : local) map->UpdateConnections(k);
   map->BumpRevision();
   return result;

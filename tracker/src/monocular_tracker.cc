@@ -462,9 +462,9 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
   }
   // How often each point is found where it is predicted: the culling's evidence.
   for (const MapPointId p : tracked.visible)
-    if (map.HasMapPoint(p)) ++map.mutable_map_point(p).times_visible;
+    if (MapPoint* point = map.FindMutableMapPoint(p)) ++point->times_visible;
   for (const auto& [index, p] : tracked.inlier_matches)
-    if (map.HasMapPoint(p)) ++map.mutable_map_point(p).times_found;
+    if (MapPoint* point = map.FindMutableMapPoint(p)) ++point->times_found;
   lost_frames_ = 0;
   velocity_ = tracked.camera_from_world * last_pose_.Inverse();
   last_pose_ = tracked.camera_from_world;

@@ -9,8 +9,9 @@ void SupportMeter::AddPoints(const Camera& camera, const Map& map, const std::ve
                              const std::vector<std::pair<int, MapPointId>>& matches, const Rigid3d& camera_from_world,
                              double scale_factor) {
   for (const auto& [index, point] : matches) {
-    if (!map.HasMapPoint(point)) continue;
-    const auto pixel = camera.Project(camera_from_world * map.map_point(point).position_world);
+    const MapPoint* found = map.FindMapPoint(point);
+    if (!found) continue;
+    const auto pixel = camera.Project(camera_from_world * found->position_world);
     if (!pixel) continue;
     const OrbKeypoint& k = keypoints[index];
     const double sq = (*pixel - k.pixel).squaredNorm();

@@ -155,6 +155,9 @@ class Map {
   MapPoint& mutable_map_point(MapPointId id);
   bool HasKeyFrame(KeyFrameId id) const { return keyframes_.count(id) > 0; }
   bool HasMapPoint(MapPointId id) const { return points_.count(id) > 0; }
+  // Null when absent: one lookup where HasMapPoint and map_point would take two.
+  const MapPoint* FindMapPoint(MapPointId id) const;
+  MapPoint* FindMutableMapPoint(MapPointId id);
   const std::map<KeyFrameId, KeyFrame>& keyframes() const { return keyframes_; }
   const std::map<MapPointId, MapPoint>& map_points() const { return points_; }
 
