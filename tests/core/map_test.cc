@@ -66,8 +66,12 @@ TEST(Map, StructureVersionChangesWithStructureNotWithValues) {
   EXPECT_TRUE(changed());
   f.map.ReplaceMapPoint(f.points[1], f.points[2]);
   EXPECT_TRUE(changed());
+  ASSERT_NE(f.map.FindMapPoint(f.points[3]), nullptr);
+  EXPECT_EQ(f.map.FindMapPoint(f.points[3])->observations.size(), 3u);
   f.map.EraseMapPoint(f.points[3]);
   EXPECT_TRUE(changed());
+  EXPECT_EQ(f.map.FindMapPoint(f.points[3]), nullptr);
+  EXPECT_EQ(f.map.FindMutableMapPoint(f.points[3]), nullptr);
   f.map.AddKeyFrame(MakeKeyFrame(50, 0.5, 20));
   EXPECT_TRUE(changed());
   f.map.EraseKeyFrame(f.kfs[3]);
