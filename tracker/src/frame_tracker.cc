@@ -19,7 +19,7 @@ std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& featu
 
 FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
                                const OrbFeatures& features, const Rigid3d& predicted_camera_from_world,
-                               const FrameTrackingOptions& options) {
+                               const FrameTrackingOptions& options, const std::vector<MapPoint*>* resolved) {
   FrameTrackingResult result;
   result.camera_from_world = predicted_camera_from_world;
   const Eigen::Vector3d predicted_centre = predicted_camera_from_world.Inverse().translation;
@@ -33,8 +33,9 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
     Eigen::Vector3d centre;
   };
   FlatMap<KeyFrameId, Reference> references;
-  for (const MapPointId id : candidates) {
-    const MapPoint& point = map.map_point(id);
+  for (size_t c = 0; c < candidates.size(); ++c) {
+    const MapPointId id = candidates[c];
+    const MapPoint& point = resolved ? *(*resolved)[c] : map.map_point(id);
     const auto pixel = camera.Project(predicted_camera_from_world * point.position_world);
     if (!pixel || !camera.IsInImage(*pixel)) continue;
     // Scale prediction: the point's octave in its reference keyframe, shifted by the change

@@ -54,16 +54,37 @@ KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PendingFrame& frame, c
   return id;
 }
 
-const std::vector<MapPointId>& MonocularTracker::LocalPoints(const Map& map) {
+const std::vector<MapPointId>& MonocularTracker::LocalPoints(Map& map) {
   LocalPointsCache& cache = local_points_;
   if (cache.points.empty() || cache.map != map.id() || cache.structure_version != map.structure_version() ||
       cache.centre != reference_keyframe_) {
     cache.points = LocalPointsAround(map, reference_keyframe_);
+    cache.resolved.clear();
+    for (const MapPointId p : cache.points) cache.resolved.push_back(&map.mutable_map_point(p));
     cache.map = map.id();
     cache.structure_version = map.structure_version();
     cache.centre = reference_keyframe_;
   }
   return cache.points;
+}
+
+void MonocularTracker::CountVisibility(Map& map, const FrameTrackingResult& tracked) const {
+  // Visible points come in candidate order (ascending ids): walk the cached local points
+  // alongside while they are still valid, look up the rest.
+  const LocalPointsCache& cache = local_points_;
+  const bool cached = cache.map == map.id() && cache.structure_version == map.structure_version();
+  size_t cursor = 0;
+  for (const MapPointId p : tracked.visible) {
+    MapPoint* point = nullptr;
+    if (cached) {
+      while (cursor < cache.points.size() && cache.points[cursor] < p) ++cursor;
+      if (cursor < cache.points.size() && cache.points[cursor] == p) point = cache.resolved[cursor];
+    }
+    if (!point) point = map.FindMutableMapPoint(p);
+    if (point) ++point->times_visible;
+  }
+  for (const auto& [index, p] : tracked.inlier_matches)
+    if (MapPoint* point = map.FindMutableMapPoint(p)) ++point->times_found;
 }
 
 std::vector<MapPointId> MonocularTracker::LocalPointsAround(const Map& map, KeyFrameId centre) const {
@@ -423,7 +444,8 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
   {
     StageTimer timer(&timings_.tracking_s);
     if (lost_frames_ == 0 && !seeded)
-      tracked = TrackFrame(camera_, map, local_points, current.features, predicted, options_.tracking);
+      tracked = TrackFrame(camera_, map, local_points, current.features, predicted, options_.tracking,
+                           &local_points_.resolved);
     if (map.metric() && !current.markers.empty())
       TrackWithMarkers(map, current, local_points, seeded, predicted, &tracked, &source, record);
   }
@@ -461,10 +483,7 @@ void MonocularTracker::Track(const PendingFrame& current, TrackedFrame* record) 
     return;
   }
   // How often each point is found where it is predicted: the culling's evidence.
-  for (const MapPointId p : tracked.visible)
-    if (MapPoint* point = map.FindMutableMapPoint(p)) ++point->times_visible;
-  for (const auto& [index, p] : tracked.inlier_matches)
-    if (MapPoint* point = map.FindMutableMapPoint(p)) ++point->times_found;
+  CountVisibility(map, tracked);
   lost_frames_ = 0;
   velocity_ = tracked.camera_from_world * last_pose_.Inverse();
   last_pose_ = tracked.camera_from_world;

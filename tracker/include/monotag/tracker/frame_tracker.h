@@ -35,8 +35,11 @@ struct FrameTrackingResult {
 // A frame's features as the keypoints of a keyframe.
 std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& features);
 
+// `resolved`: the candidates' map points in the same order, when the caller holds them (the
+// tracker's cached local map); otherwise each is looked up.
 FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
                                const OrbFeatures& features, const Rigid3d& predicted_camera_from_world,
-                               const FrameTrackingOptions& options = {});
+                               const FrameTrackingOptions& options = {},
+                               const std::vector<MapPoint*>* resolved = nullptr);
 
 }  // namespace monotag

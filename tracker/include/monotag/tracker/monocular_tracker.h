@@ -180,7 +180,9 @@ class MonocularTracker {
                   const Rigid3d& camera_from_world, TrackedFrame* record) const;
   // The points of the reference keyframe and its most covisible ones; kept until the map's
   // structure or the reference keyframe changes (keyframes come every few frames).
-  const std::vector<MapPointId>& LocalPoints(const Map& map);
+  const std::vector<MapPointId>& LocalPoints(Map& map);
+  // Adds a frame's tracking statistics to its points (the culling's evidence).
+  void CountVisibility(Map& map, const FrameTrackingResult& tracked) const;
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
   // After a loss: descriptor matching against recent keyframes, PnP RANSAC on bearings, then
   // tracking from that pose. Returns the tracking result (ok = relocalised).
@@ -202,7 +204,8 @@ class MonocularTracker {
     MapId map;
     uint64_t structure_version = 0;
     KeyFrameId centre;
-    std::vector<MapPointId> points;
+    std::vector<MapPointId> points;  // sorted
+    std::vector<MapPoint*> resolved;  // the same points, valid while the structure is unchanged
   } local_points_;
   KeyFrameId reference_keyframe_;
   int reference_tracked_ = 0;
