@@ -1,6 +1,7 @@
 #include "monotag/tracker/local_mapping.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iterator>
 #include <set>
@@ -224,34 +225,45 @@ LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vec
                                   std::set<KeyFrameId> fixed, const LocalBundleOptions& options) {
   LocalBundleResult result;
   const KeyFrameId gauge = map->keyframes().begin()->first;
-  std::set<MapPointId> local_points;
+  // The window's points, sorted and unique (as a std::set would hold them), each looked up once.
+  std::vector<MapPointId> point_ids;
   for (const KeyFrameId k : local)
     for (const MapPointId p : map->keyframe(k).point_of_keypoint)
-      if (p.valid()) local_points.insert(p);
-  for (const MapPointId p : local_points)
-    for (const auto& [k, index] : map->map_point(p).observations)
+      if (p.valid()) point_ids.push_back(p);
+  std::sort(point_ids.begin(), point_ids.end());
+  point_ids.erase(std::unique(point_ids.begin(), point_ids.end()), point_ids.end());
+  std::vector<const MapPoint*> points;
+  points.reserve(point_ids.size());
+  for (const MapPointId p : point_ids) points.push_back(&map->map_point(p));
+  for (const MapPoint* p : points)
+    for (const auto& [k, index] : p->observations)
       if (std::find(local.begin(), local.end(), k) == local.end()) fixed.insert(k);
   for (const KeyFrameId k : local) fixed.erase(k);
 
   std::vector<KeyFrameId> order = local;
   order.insert(order.end(), fixed.begin(), fixed.end());
   JointBundleProblem problem;
-  std::map<KeyFrameId, int> slot;
+  FlatMap<KeyFrameId, int> slot;
+  std::vector<const KeyFrame*> keyframe_of_slot;
   bool any_fixed = false;
   for (const KeyFrameId k : order) {
     slot[k] = static_cast<int>(problem.camera_from_world.size());
+    keyframe_of_slot.push_back(&map->keyframe(k));
     problem.camera_from_world.push_back(map->keyframe(k).camera_from_world);
     problem.camera_fixed.push_back(fixed.count(k) > 0 || k == gauge);
     any_fixed = any_fixed || problem.camera_fixed.back();
   }
-  std::vector<MapPointId> point_ids(local_points.begin(), local_points.end());
+  std::array<double, 16> sigma_of_octave;
+  for (int octave = 0; octave < 16; ++octave) sigma_of_octave[octave] = std::pow(1.2, octave);
   std::vector<std::pair<KeyFrameId, MapPointId>> observation_keys;
   for (size_t i = 0; i < point_ids.size(); ++i) {
-    const MapPoint& p = map->map_point(point_ids[i]);
+    const MapPoint& p = *points[i];
     problem.points.push_back(p.position_world);
     for (const auto& [k, index] : p.observations) {
-      const KeyPointObservation& kp = map->keyframe(k).keypoints[index];
-      problem.point_observations.push_back({slot.at(k), static_cast<int>(i), kp.pixel, std::pow(1.2, kp.octave)});
+      const int s = slot.at(k);
+      const KeyPointObservation& kp = keyframe_of_slot[s]->keypoints[index];
+      const double sigma = kp.octave >= 0 && kp.octave < 16 ? sigma_of_octave[kp.octave] : std::pow(1.2, kp.octave);
+      problem.point_observations.push_back({s, static_cast<int>(i), kp.pixel, sigma});
       observation_keys.push_back({k, point_ids[i]});
     }
   }
