@@ -129,8 +129,10 @@ template <typename Distance>
   // Keypoints come level by level from the extractor, so each cell's range is sorted by
   // octave too: a window then scans only the octaves it accepts, in the same order as a scan
   // of the whole cell with the octave test. Other inputs keep that scan.
-  const bool by_octave = std::is_sorted(keypoints.begin(), keypoints.end(),
-                                        [](const OrbKeypoint& a, const OrbKeypoint& b) { return a.octave < b.octave; });
+  const bool by_octave =
+      (keypoints.empty() || keypoints.front().octave >= 0) &&
+      std::is_sorted(keypoints.begin(), keypoints.end(),
+                     [](const OrbKeypoint& a, const OrbKeypoint& b) { return a.octave < b.octave; });
   int levels = 1;
   for (const OrbKeypoint& k : keypoints) levels = std::max(levels, k.octave + 1);
   std::vector<int> octave_start;  // per cell, levels + 1 bounds into the cell's range
