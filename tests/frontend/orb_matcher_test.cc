@@ -56,6 +56,35 @@ TEST(OrbMatcher, SearchByProjectionFindsTheTrueKeypoints) {
   EXPECT_GE(correct, 0.95 * matches.size());
 }
 
+// Keypoints in the extractor's level order let each window scan only its accepted octaves;
+// a keypoint out of that order sends the matcher to the full scan of every cell. Both must
+// give the same matches (the extra keypoint lies far from every window).
+TEST(OrbMatcher, ProjectionMatchesDoNotDependOnTheOctaveShortcut) {
+  const TwoFrames f(30, 36);
+  std::vector<ProjectedPoint> points;
+  for (int i = 0; i < static_cast<int>(f.a.keypoints.size()); ++i) {
+    const auto in_b = f.TrueInB(i);
+    if (in_b && f.renderer->camera().IsInImage(*in_b))
+      points.push_back({*in_b + Eigen::Vector2d(2.0, -1.5), f.a.keypoints[i].octave, f.a.descriptors[i]});
+  }
+  const auto level_ordered = MatchByProjection(f.b.keypoints, f.b.descriptors, points);
+  std::vector<OrbKeypoint> keypoints = f.b.keypoints;
+  std::vector<OrbDescriptor> descriptors = f.b.descriptors;
+  ASSERT_GT(keypoints.back().octave, 0);
+  OrbKeypoint outlier;
+  outlier.pixel = Eigen::Vector2d(-500.0, -500.0);
+  keypoints.push_back(outlier);  // octave 0 after the last level
+  descriptors.push_back(descriptors.front());
+  const auto full_scan = MatchByProjection(keypoints, descriptors, points);
+  ASSERT_GT(level_ordered.size(), 100u);
+  ASSERT_EQ(full_scan.size(), level_ordered.size());
+  for (size_t m = 0; m < full_scan.size(); ++m) {
+    EXPECT_EQ(full_scan[m].first, level_ordered[m].first);
+    EXPECT_EQ(full_scan[m].second, level_ordered[m].second);
+    EXPECT_EQ(full_scan[m].distance, level_ordered[m].distance);
+  }
+}
+
 TEST(OrbMatcher, EpipolarMatchingBetweenPosedViews) {
   const TwoFrames f(30, 40);
   const Rigid3d b_from_a = f.world_from_b.Inverse() * f.world_from_a;
