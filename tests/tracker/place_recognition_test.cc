@@ -37,5 +37,30 @@ TEST(PlaceRecognition, FindsAKeyFrameByItsDescriptorsAndForgetsRemovedOnes) {
   EXPECT_TRUE(index.Scores(keyframes[1]).count(KeyFrameId(1)));
 }
 
+// Removing keyframes leaves exactly the index the remaining ones would build: the same
+// scores, bit for bit. With 8-bit keys every key holds long posting lists; with 20-bit keys
+// the tables grow and deletions shift probe runs.
+TEST(PlaceRecognition, RemovingKeyFramesLeavesTheIndexOfTheRest) {
+  for (const int bits : {8, 20}) {
+    PlaceRecognitionOptions options;
+    options.bits = bits;
+    KeyFrameIndex index(options), rest(options);
+    std::vector<std::vector<OrbDescriptor>> keyframes;
+    for (uint32_t k = 0; k < 12; ++k) keyframes.push_back(RandomDescriptors(300 + k, 700));
+    for (uint32_t k = 0; k < 12; ++k) index.Add(KeyFrameId(k), keyframes[k]);
+    for (const uint32_t k : {3u, 0u, 7u, 8u, 11u}) index.Remove(KeyFrameId(k), keyframes[k]);
+    for (const uint32_t k : {1u, 2u, 4u, 5u, 6u, 9u, 10u}) rest.Add(KeyFrameId(k), keyframes[k]);
+    ASSERT_EQ(index.size(), rest.size());
+    for (uint32_t q = 0; q < 12; ++q) {
+      const auto got = index.Scores(keyframes[q]), expected = rest.Scores(keyframes[q]);
+      ASSERT_EQ(got.size(), expected.size()) << "bits " << bits << ", query " << q;
+      for (const auto& [k, score] : expected) {
+        ASSERT_TRUE(got.count(k)) << "bits " << bits << ", query " << q << ", keyframe " << k;
+        EXPECT_EQ(got.at(k), score) << "bits " << bits << ", query " << q << ", keyframe " << k;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace monotag

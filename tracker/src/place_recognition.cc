@@ -24,23 +24,103 @@ uint32_t KeyFrameIndex::Key(int table, const OrbDescriptor& descriptor) const {
   return key;
 }
 
+size_t KeyFrameIndex::Home(const Table& table, uint32_t key) {
+  return static_cast<size_t>(key * 2654435761u) & (table.slots.size() - 1);  // Knuth's multiplicative hash
+}
+
+const KeyFrameIndex::Slot* KeyFrameIndex::Find(const Table& table, uint32_t key) {
+  if (table.slots.empty()) return nullptr;
+  const size_t mask = table.slots.size() - 1;
+  for (size_t i = Home(table, key);; i = (i + 1) & mask) {
+    const Slot& slot = table.slots[i];
+    if (slot.head == 0) return nullptr;
+    if (slot.key == key) return &slot;
+  }
+}
+
+KeyFrameIndex::Slot* KeyFrameIndex::FindOrInsert(Table* table, uint32_t key) {
+  if (10 * (table->used + 1) > 7 * table->slots.size()) {  // keep the load under 0.7
+    std::vector<Slot> old = std::move(table->slots);
+    table->slots.assign(std::max<size_t>(1024, 2 * old.size()), Slot());
+    const size_t mask = table->slots.size() - 1;
+    for (const Slot& slot : old) {
+      if (slot.head == 0) continue;
+      size_t i = Home(*table, slot.key);
+      while (table->slots[i].head != 0) i = (i + 1) & mask;
+      table->slots[i] = slot;
+    }
+  }
+  const size_t mask = table->slots.size() - 1;
+  size_t i = Home(*table, key);
+  while (table->slots[i].head != 0 && table->slots[i].key != key) i = (i + 1) & mask;
+  Slot& slot = table->slots[i];
+  if (slot.head == 0) {
+    slot.key = key;
+    slot.count = 0;
+    ++table->used;  // the caller gives it a posting
+  }
+  return &slot;
+}
+
+// Linear probing's deletion: later slots of the same probe run move back into the hole.
+void KeyFrameIndex::Erase(Table* table, Slot* slot) {
+  const size_t mask = table->slots.size() - 1;
+  size_t hole = static_cast<size_t>(slot - table->slots.data());
+  for (size_t j = (hole + 1) & mask; table->slots[j].head != 0; j = (j + 1) & mask) {
+    const size_t home = Home(*table, table->slots[j].key);
+    // The entry at j may fill the hole unless its home lies cyclically in (hole, j].
+    const bool home_between = hole <= j ? (home > hole && home <= j) : (home > hole || home <= j);
+    if (home_between) continue;
+    table->slots[hole] = table->slots[j];
+    hole = j;
+  }
+  table->slots[hole] = Slot();
+  --table->used;
+}
+
+uint32_t KeyFrameIndex::NewPosting(int32_t keyframe, uint32_t next) {
+  uint32_t index;
+  if (!free_postings_.empty()) {
+    index = free_postings_.back();
+    free_postings_.pop_back();
+  } else {
+    index = static_cast<uint32_t>(postings_.size());
+    postings_.emplace_back();
+  }
+  postings_[index] = {keyframe, next};
+  return index + 1;
+}
+
 void KeyFrameIndex::Add(KeyFrameId keyframe, const std::vector<OrbDescriptor>& descriptors) {
+  const int32_t id = static_cast<int32_t>(keyframe.value());
   for (size_t t = 0; t < tables_.size(); ++t)
     for (const OrbDescriptor& d : descriptors) {
-      std::vector<KeyFrameId>& bucket = tables_[t][Key(static_cast<int>(t), d)];
-      if (bucket.empty() || bucket.back() != keyframe) bucket.push_back(keyframe);
+      Slot* slot = FindOrInsert(&tables_[t], Key(static_cast<int>(t), d));
+      // The newest posting comes first: a keyframe's repeated key is kept once.
+      if (slot->head != 0 && postings_[slot->head - 1].keyframe == id) continue;
+      slot->head = NewPosting(id, slot->head);  // the pool is apart from the slots: `slot` stays valid
+      ++slot->count;
     }
   ++keyframes_;
 }
 
 void KeyFrameIndex::Remove(KeyFrameId keyframe, const std::vector<OrbDescriptor>& descriptors) {
+  const int32_t id = static_cast<int32_t>(keyframe.value());
   for (size_t t = 0; t < tables_.size(); ++t)
     for (const OrbDescriptor& d : descriptors) {
-      const auto it = tables_[t].find(Key(static_cast<int>(t), d));
-      if (it == tables_[t].end()) continue;
-      std::vector<KeyFrameId>& bucket = it->second;
-      bucket.erase(std::remove(bucket.begin(), bucket.end(), keyframe), bucket.end());
-      if (bucket.empty()) tables_[t].erase(it);
+      Slot* slot = const_cast<Slot*>(Find(tables_[t], Key(static_cast<int>(t), d)));
+      if (!slot) continue;
+      for (uint32_t* link = &slot->head; *link != 0;) {
+        Posting& posting = postings_[*link - 1];
+        if (posting.keyframe != id) {
+          link = &posting.next;
+          continue;
+        }
+        free_postings_.push_back(*link - 1);
+        *link = posting.next;
+        --slot->count;
+      }
+      if (slot->head == 0) Erase(&tables_[t], slot);
     }
   if (keyframes_ > 0) --keyframes_;
 }
@@ -53,12 +133,13 @@ std::map<KeyFrameId, double> KeyFrameIndex::Scores(const std::vector<OrbDescript
   const double n = static_cast<double>(std::max<size_t>(1, keyframes_));
   for (const OrbDescriptor& d : descriptors)
     for (size_t t = 0; t < tables_.size(); ++t) {
-      const auto it = tables_[t].find(Key(static_cast<int>(t), d));
-      if (it == tables_[t].end()) continue;
-      const double weight = std::log(n / static_cast<double>(it->second.size()));
+      const Slot* found = Find(tables_[t], Key(static_cast<int>(t), d));
+      if (!found) continue;
+      const double weight = std::log(n / static_cast<double>(found->count));
       if (weight <= 0.0) continue;
-      for (const KeyFrameId k : it->second) {
-        const size_t slot = static_cast<size_t>(k.value());
+      // Each keyframe appears once per list: the order within it does not change the sums.
+      for (uint32_t p = found->head; p != 0; p = postings_[p - 1].next) {
+        const size_t slot = static_cast<size_t>(postings_[p - 1].keyframe);
         if (slot >= sum.size()) {
           sum.resize(slot + 1, 0.0);
           touched.resize(slot + 1, 0);

@@ -12,7 +12,6 @@
 
 #include <cstdint>
 #include <map>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -38,10 +37,34 @@ class KeyFrameIndex {
   size_t size() const { return keyframes_; }
 
  private:
+  // Each table maps a key to its posting list (the keyframes holding it) by open addressing;
+  // the postings of all tables share one pool. About 8 bytes per posting and 17 per key: a
+  // hash node and a vector per key cost about 1 MB per keyframe of 2000 descriptors.
+  struct Slot {
+    uint32_t key = 0;
+    uint32_t head = 0;  // first posting + 1; 0: the slot is empty
+    uint32_t count = 0;
+  };
+  struct Posting {
+    int32_t keyframe = 0;
+    uint32_t next = 0;  // next posting + 1; 0: the end of the list
+  };
+  struct Table {
+    std::vector<Slot> slots;  // a power of two
+    size_t used = 0;
+  };
+
   uint32_t Key(int table, const OrbDescriptor& descriptor) const;
+  static size_t Home(const Table& table, uint32_t key);
+  static const Slot* Find(const Table& table, uint32_t key);
+  static Slot* FindOrInsert(Table* table, uint32_t key);
+  static void Erase(Table* table, Slot* slot);
+  uint32_t NewPosting(int32_t keyframe, uint32_t next);
 
   std::vector<std::vector<int>> bit_positions_;  // per table
-  std::vector<std::unordered_map<uint32_t, std::vector<KeyFrameId>>> tables_;
+  std::vector<Table> tables_;
+  std::vector<Posting> postings_;
+  std::vector<uint32_t> free_postings_;
   size_t keyframes_ = 0;
 };
 
