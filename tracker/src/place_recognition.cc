@@ -25,7 +25,8 @@ uint32_t KeyFrameIndex::Key(int table, const OrbDescriptor& descriptor) const {
 }
 
 size_t KeyFrameIndex::Home(const Table& table, uint32_t key) {
-  return static_cast<size_t>(key * 2654435761u) & (table.slots.size() - 1);  // Knuth's multiplicative hash
+  // An odd multiplier permutes the low bits: LSH keys are random already, this spreads runs.
+  return static_cast<size_t>(key * 2654435761u) & (table.slots.size() - 1);
 }
 
 const KeyFrameIndex::Slot* KeyFrameIndex::Find(const Table& table, uint32_t key) {
