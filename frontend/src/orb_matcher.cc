@@ -38,14 +38,7 @@ struct PortableDistance {
 #define MONOTAG_POPCNT_DISPATCH 1
 struct PopcntDistance {
   [[gnu::always_inline]] static inline int Of(const OrbDescriptor& a, const OrbDescriptor& b) {
-    int distance = 0;
-    for (size_t i = 0; i < a.size(); i += 8) {
-      uint64_t x, y;
-      std::memcpy(&x, a.data() + i, 8);
-      std::memcpy(&y, b.data() + i, 8);
-      distance += __builtin_popcountll(x ^ y);
-    }
-    return distance;
+    return HammingDistanceWith(a, b, [](uint64_t x) { return __builtin_popcountll(x); });
   }
 };
 
@@ -172,7 +165,7 @@ template <typename Distance>
           end = bounds[highest + 1];
         }
         for (int j = begin; j < end; ++j) {
-          if (std::abs(octave_by_cell[j] - point.predicted_octave) > options.octave_tolerance) continue;
+          if (!by_octave && std::abs(octave_by_cell[j] - point.predicted_octave) > options.octave_tolerance) continue;
           if ((pixel_by_cell[j] - point.pixel).squaredNorm() > radius * radius) continue;
           const int d = Distance::Of(point.descriptor, descriptor_by_cell[j]);
           if (d < best_distance) {

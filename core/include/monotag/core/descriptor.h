@@ -19,15 +19,24 @@ inline int PopCount64(uint64_t x) {
   return static_cast<int>((x * 0x0101010101010101ull) >> 56);
 }
 
-inline int HammingDistance(const OrbDescriptor& a, const OrbDescriptor& b) {
+// The distance with a given 64-bit bit count: the matchers also instantiate it with the
+// POPCNT builtin inside functions compiled for that instruction (orb_matcher.cc), so it is
+// always inlined into its caller's target.
+template <typename BitCount>
+[[gnu::always_inline]] inline int HammingDistanceWith(const OrbDescriptor& a, const OrbDescriptor& b,
+                                                      BitCount count) {
   int distance = 0;
   for (size_t i = 0; i < a.size(); i += 8) {
     uint64_t x, y;
     std::memcpy(&x, a.data() + i, 8);
     std::memcpy(&y, b.data() + i, 8);
-    distance += PopCount64(x ^ y);
+    distance += count(x ^ y);
   }
   return distance;
+}
+
+inline int HammingDistance(const OrbDescriptor& a, const OrbDescriptor& b) {
+  return HammingDistanceWith(a, b, PopCount64);
 }
 
 }  // namespace monotag
