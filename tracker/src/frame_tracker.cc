@@ -29,8 +29,8 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
   const double log_scale = std::log(options.scale_factor);
   // The few reference keyframes of the candidates, looked up and inverted once each.
   struct Reference {
-    const KeyFrame* keyframe;
-    Eigen::Vector3d centre;
+    const KeyFrame* keyframe = nullptr;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   };
   FlatMap<KeyFrameId, Reference> references;
   for (size_t c = 0; c < candidates.size(); ++c) {
@@ -42,13 +42,11 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
     // of distance (one octave per factor 1.2).
     int octave = 0;
     if (point.observations.count(point.reference) && map.HasKeyFrame(point.reference)) {
-      auto it = references.find(point.reference);
-      if (it == references.end()) {
-        const KeyFrame& keyframe = map.keyframe(point.reference);
-        references[point.reference] = {&keyframe, keyframe.camera_from_world.Inverse().translation};
-        it = references.find(point.reference);
+      Reference& reference = references[point.reference];
+      if (!reference.keyframe) {
+        reference.keyframe = &map.keyframe(point.reference);
+        reference.centre = reference.keyframe->camera_from_world.Inverse().translation;
       }
-      const Reference& reference = it->second;
       const double reference_distance = (point.position_world - reference.centre).norm();
       const double distance = (point.position_world - predicted_centre).norm();
       const int reference_octave = reference.keyframe->keypoints[point.observations.at(point.reference)].octave;

@@ -39,6 +39,10 @@ const KeyFrameIndex::Slot* KeyFrameIndex::Find(const Table& table, uint32_t key)
   }
 }
 
+KeyFrameIndex::Slot* KeyFrameIndex::Find(Table* table, uint32_t key) {
+  return const_cast<Slot*>(Find(*static_cast<const Table*>(table), key));  // the same probe, for a writer
+}
+
 KeyFrameIndex::Slot* KeyFrameIndex::FindOrInsert(Table* table, uint32_t key) {
   if (10 * (table->used + 1) > 7 * table->slots.size()) {  // keep the load under 0.7
     std::vector<Slot> old = std::move(table->slots);
@@ -109,7 +113,7 @@ void KeyFrameIndex::Remove(KeyFrameId keyframe, const std::vector<OrbDescriptor>
   const int32_t id = static_cast<int32_t>(keyframe.value());
   for (size_t t = 0; t < tables_.size(); ++t)
     for (const OrbDescriptor& d : descriptors) {
-      Slot* slot = const_cast<Slot*>(Find(tables_[t], Key(static_cast<int>(t), d)));
+      Slot* slot = Find(&tables_[t], Key(static_cast<int>(t), d));
       if (!slot) continue;
       for (uint32_t* link = &slot->head; *link != 0;) {
         Posting& posting = postings_[*link - 1];

@@ -57,6 +57,7 @@ class KeyFrameIndex {
   uint32_t Key(int table, const OrbDescriptor& descriptor) const;
   static size_t Home(const Table& table, uint32_t key);
   static const Slot* Find(const Table& table, uint32_t key);
+  static Slot* Find(Table* table, uint32_t key);
   static Slot* FindOrInsert(Table* table, uint32_t key);
   static void Erase(Table* table, Slot* slot);
   uint32_t NewPosting(int32_t keyframe, uint32_t next);
