@@ -8,6 +8,7 @@ add_library(monotag_tracker
   src/interval_closure.cc
   src/local_mapping.cc
   src/loop_closing.cc
+  src/loop_consistency.cc
   src/map_correction.cc
   src/map_merging.cc
   src/monocular_tracker.cc

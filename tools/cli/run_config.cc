@@ -92,7 +92,8 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"anchor_merge_min_span_s", t.anchor_merge.min_span_s},
           {"anchor_merge_max_rms_px", t.anchor_merge.max_rms_px},
           {"merge_max_anchor_disagreement_m", t.merge_max_anchor_disagreement_m},
-          {"loop_min_inliers", t.loop.min_inliers}};
+          {"loop_min_inliers", t.loop.min_inliers},
+          {"loop_min_consistency", t.loop.min_consistency}};
 }
 
 void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
@@ -122,10 +123,12 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("anchor_merge_max_rms_px", &t->anchor_merge.max_rms_px);
   f.Get("merge_max_anchor_disagreement_m", &t->merge_max_anchor_disagreement_m);
   f.Get("loop_min_inliers", &t->loop.min_inliers);
+  f.Get("loop_min_consistency", &t->loop.min_consistency);
   f.Finish();
   if (t->orb.num_features < 100 || t->keyframe_interval < 1 || t->tracking.min_inliers < 6 ||
       !(t->tracking.search_radius_px > 0) || t->triangulation_neighbours < 1 || t->max_lost_frames < 0 ||
-      t->final_bundle_iterations < 0 || !(t->loop.marker_min_correction_m >= 0) || !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
+      t->final_bundle_iterations < 0 || !(t->loop.marker_min_correction_m >= 0) || t->loop.min_consistency < 0 ||
+      !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
     throw ConfigError("tracker: orb_features >= 100, keyframe_interval >= 1, min_tracking_inliers >= 6, "
                       "search_radius_px > 0, keyframe_inlier_ratio in (0, 1], the rest non-negative");
   if (t->keyframe_min_inliers < 0 || t->weak_keyframe_interval < 1)

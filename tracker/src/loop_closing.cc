@@ -173,7 +173,7 @@ std::vector<std::pair<KeyFrameId, int>> PlaceCandidates(const Map& map, KeyFrame
                                                         const KeyFrameIndex& own_index,
                                                         const KeyFrameIndex& candidate_index,
                                                         const std::set<KeyFrameId>& excluded,
-                                                        const LoopOptions& options) {
+                                                        const LoopOptions& options, size_t limit) {
   const KeyFrame& current = map.keyframe(keyframe);
   const std::vector<OrbDescriptor> descriptors = KeyPointDescriptors(current);
   // As in ORB-SLAM, a candidate must look at least as similar as the least similar keyframe
@@ -192,12 +192,12 @@ std::vector<std::pair<KeyFrameId, int>> PlaceCandidates(const Map& map, KeyFrame
     if (!excluded.count(k) && score >= options.place_score_ratio * threshold)
       candidates.push_back({k, static_cast<int>(std::lround(score))});
   std::stable_sort(candidates.begin(), candidates.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
-  if (static_cast<int>(candidates.size()) > options.max_candidates) candidates.resize(options.max_candidates);
+  if (candidates.size() > limit) candidates.resize(limit);
   return candidates;
 }
 
 LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe, const KeyFrameIndex& index,
-                      const LoopOptions& options) {
+                      const LoopOptions& options, LoopConsistency* consistency) {
   LoopResult result;
   result.keyframe = keyframe;
   result.reason = "no_candidate";
@@ -206,8 +206,12 @@ LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe,
   for (const auto& [other, weight] : current.covisibility) excluded.insert(other);
   for (const auto& [id, kf] : map.keyframes())
     if (id.value() + options.min_keyframe_gap > keyframe.value()) excluded.insert(id);
+  std::vector<std::pair<KeyFrameId, int>> candidates = consistency->Filter(
+      map, PlaceCandidates(map, keyframe, index, index, excluded, options, std::numeric_limits<size_t>::max()),
+      options.min_consistency, options.consistency_group_weight);
+  if (static_cast<int>(candidates.size()) > options.max_candidates) candidates.resize(options.max_candidates);
   bool first = true;
-  for (const auto& [candidate, votes] : PlaceCandidates(map, keyframe, index, index, excluded, options)) {
+  for (const auto& [candidate, votes] : candidates) {
     LoopResult verified = VerifyPlace(camera, map, keyframe, map, candidate, !map.metric(), options);
     verified.votes = votes;
     // The best-voted candidate's evidence is reported unless a later one is accepted.

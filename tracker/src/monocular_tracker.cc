@@ -606,7 +606,8 @@ void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PendingFrame& curr
     if (other_index == current_index || other.empty() || other.scale_contradicted() || !place_index_.count(other_index))
       continue;
     const auto candidates = PlaceCandidates(map, keyframe, place_index_.at(current_index),
-                                            place_index_.at(other_index), {}, options_.loop);
+                                            place_index_.at(other_index), {}, options_.loop,
+                                            static_cast<size_t>(options_.loop.max_candidates));
     for (const auto& [candidate, votes] : candidates) {
       const bool rigid = map.metric() && other.metric();
       const LoopResult place = VerifyPlace(camera_, map, keyframe, other, candidate, !rigid, options_.loop);
@@ -671,6 +672,9 @@ void MonocularTracker::AdoptMerge(int current_index, int other_index, const MapM
   KeyFrameIndex& index = place_index_.at(survivor);
   for (const auto& [old_id, new_id] : merge.ids.keyframes) index.Add(new_id, KeyPointDescriptors(merged.keyframe(new_id)));
   place_index_.erase(absorbed);
+  // Both maps' candidate chains name keyframes by ids the merge renumbered or joined.
+  loop_consistency_.erase(absorbed);
+  loop_consistency_.erase(survivor);
   for (TrackedFrame& f : frames_)
     if (f.map == absorbed) f.map = survivor;
   current_map_ = survivor;
@@ -803,7 +807,8 @@ void MonocularTracker::TryLoopClosure(Map* map, KeyFrameId keyframe, const Pendi
   if (TryMarkerLoopClosure(map, keyframe, current)) return;
   if (!options_.loop.enabled) return;
   const int map_index = static_cast<int>(map->id().value());
-  const LoopResult loop = DetectLoop(camera_, *map, keyframe, place_index_.at(map_index), options_.loop);
+  const LoopResult loop =
+      DetectLoop(camera_, *map, keyframe, place_index_.at(map_index), options_.loop, &loop_consistency_[map_index]);
   const std::string evidence = "keyframe " + std::to_string(keyframe.value()) + " with " +
                                std::to_string(loop.loop_keyframe.value()) + ": " + std::to_string(loop.votes) +
                                " score, " + std::to_string(loop.matches) + " matches, " +

@@ -14,6 +14,7 @@
 
 #include "monotag/core/camera.h"
 #include "monotag/core/map.h"
+#include "monotag/tracker/loop_consistency.h"
 #include "monotag/tracker/place_recognition.h"
 
 namespace monotag {
@@ -25,6 +26,12 @@ struct LoopOptions {
   double place_score_ratio = 1.0;
   int place_reference_weight = 30;  // covisible keyframes sharing this many points set the bar
   int max_candidates = 3;
+  // Candidates consistent with those of this many previous keyframes in a row; a candidate's
+  // neighbourhood is itself and the keyframes sharing `consistency_group_weight` points with
+  // it. ORB-SLAM asks for 3; at a keyframe per 8 frames or faster, 2 is a revisit seen for
+  // about half a second (3 put room_loop's closure on its last keyframe).
+  int min_consistency = 2;
+  int consistency_group_weight = 15;
   int min_matches = 50;           // descriptor matches between the two keyframes' points
   int min_inliers = 40;           // RANSAC inliers (both reprojections within chi2 9.21)
   int ransac_iterations = 300;
@@ -56,15 +63,17 @@ LoopResult VerifyPlace(const Camera& camera, const Map& current_map, KeyFrameId 
 
 // The best-scoring keyframes of `candidate_index` (not in `excluded`) that look at least as
 // similar to `keyframe` as its least similar well-covisible keyframe does in `own_index`;
-// with their rounded scores, best first.
+// with their rounded scores, best first, at most `limit`.
 std::vector<std::pair<KeyFrameId, int>> PlaceCandidates(const Map& map, KeyFrameId keyframe,
                                                         const KeyFrameIndex& own_index,
                                                         const KeyFrameIndex& candidate_index,
                                                         const std::set<KeyFrameId>& excluded,
-                                                        const LoopOptions& options);
+                                                        const LoopOptions& options, size_t limit);
 
+// Place candidates of `keyframe` that `consistency` lets through (the tracker keeps one per
+// map, fed with every keyframe in order), the best `max_candidates` verified.
 LoopResult DetectLoop(const Camera& camera, const Map& map, KeyFrameId keyframe, const KeyFrameIndex& index,
-                      const LoopOptions& options);
+                      const LoopOptions& options, LoopConsistency* consistency);
 
 struct LoopCorrection {
   double scale = 1.0;           // applied to the current window

@@ -193,6 +193,7 @@ class MonocularTracker {
   OrbExtractor extractor_;
   Atlas atlas_;
   std::map<int, KeyFrameIndex> place_index_;  // per map
+  std::map<int, LoopConsistency> loop_consistency_;  // per map
   std::vector<TrackedFrame> frames_;
   std::vector<TrackerEvent> events_;
   StageTimings timings_;
