@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "monotag/tracker/place_recognition.h"
 
@@ -38,28 +39,38 @@ TEST(PlaceRecognition, FindsAKeyFrameByItsDescriptorsAndForgetsRemovedOnes) {
 }
 
 // Removing keyframes leaves exactly the index the remaining ones would build: the same
-// scores, bit for bit. With 8-bit keys every key holds long posting lists; with 20-bit keys
-// the tables grow and deletions shift probe runs.
+// scores, bit for bit, whether the lists are linked, compacted into runs, or both (removals
+// between additions, compaction after every few keyframes or never). With 8-bit keys every
+// key holds long posting lists; with 20-bit keys the tables grow and deletions shift probe
+// runs.
 TEST(PlaceRecognition, RemovingKeyFramesLeavesTheIndexOfTheRest) {
-  for (const int bits : {8, 20}) {
-    PlaceRecognitionOptions options;
-    options.bits = bits;
-    KeyFrameIndex index(options), rest(options);
-    std::vector<std::vector<OrbDescriptor>> keyframes;
-    for (uint32_t k = 0; k < 12; ++k) keyframes.push_back(RandomDescriptors(300 + k, 700));
-    for (uint32_t k = 0; k < 12; ++k) index.Add(KeyFrameId(k), keyframes[k]);
-    for (const uint32_t k : {3u, 0u, 7u, 8u, 11u}) index.Remove(KeyFrameId(k), keyframes[k]);
-    for (const uint32_t k : {1u, 2u, 4u, 5u, 6u, 9u, 10u}) rest.Add(KeyFrameId(k), keyframes[k]);
-    ASSERT_EQ(index.size(), rest.size());
-    for (uint32_t q = 0; q < 12; ++q) {
-      const auto got = index.Scores(keyframes[q]), expected = rest.Scores(keyframes[q]);
-      ASSERT_EQ(got.size(), expected.size()) << "bits " << bits << ", query " << q;
-      for (const auto& [k, score] : expected) {
-        ASSERT_TRUE(got.count(k)) << "bits " << bits << ", query " << q << ", keyframe " << k;
-        EXPECT_EQ(got.at(k), score) << "bits " << bits << ", query " << q << ", keyframe " << k;
+  for (const int bits : {8, 20})
+    for (const size_t compaction : {size_t{500}, size_t{24000}, size_t{1} << 40}) {
+      PlaceRecognitionOptions options;
+      options.bits = bits;
+      PlaceRecognitionOptions linked = options;  // the reference never compacts
+      linked.min_compaction_postings = size_t{1} << 40;
+      options.min_compaction_postings = compaction;
+      KeyFrameIndex index(options), rest(linked);
+      std::vector<std::vector<OrbDescriptor>> keyframes;
+      for (uint32_t k = 0; k < 12; ++k) keyframes.push_back(RandomDescriptors(300 + k, 700));
+      for (uint32_t k = 0; k < 6; ++k) index.Add(KeyFrameId(k), keyframes[k]);
+      for (const uint32_t k : {3u, 0u}) index.Remove(KeyFrameId(k), keyframes[k]);
+      for (uint32_t k = 6; k < 12; ++k) index.Add(KeyFrameId(k), keyframes[k]);
+      for (const uint32_t k : {7u, 8u, 11u}) index.Remove(KeyFrameId(k), keyframes[k]);
+      for (const uint32_t k : {1u, 2u, 4u, 5u, 6u, 9u, 10u}) rest.Add(KeyFrameId(k), keyframes[k]);
+      ASSERT_EQ(index.size(), rest.size());
+      for (uint32_t q = 0; q < 12; ++q) {
+        const auto got = index.Scores(keyframes[q]), expected = rest.Scores(keyframes[q]);
+        const std::string where =
+            "bits " + std::to_string(bits) + ", compaction " + std::to_string(compaction) + ", query " + std::to_string(q);
+        ASSERT_EQ(got.size(), expected.size()) << where;
+        for (const auto& [k, score] : expected) {
+          ASSERT_TRUE(got.count(k)) << where << ", keyframe " << k;
+          EXPECT_EQ(got.at(k), score) << where << ", keyframe " << k;
+        }
       }
     }
-  }
 }
 
 }  // namespace

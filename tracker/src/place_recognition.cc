@@ -5,9 +5,11 @@
 #include <map>
 #include <random>
 
+#include "monotag/core/errors.h"
+
 namespace monotag {
 
-KeyFrameIndex::KeyFrameIndex(const PlaceRecognitionOptions& options) : tables_(options.tables) {
+KeyFrameIndex::KeyFrameIndex(const PlaceRecognitionOptions& options) : options_(options), tables_(options.tables) {
   std::mt19937 rng(options.seed);
   for (int t = 0; t < options.tables; ++t) {
     std::vector<int> all(256);
@@ -34,7 +36,7 @@ const KeyFrameIndex::Slot* KeyFrameIndex::Find(const Table& table, uint32_t key)
   const size_t mask = table.slots.size() - 1;
   for (size_t i = Home(table, key);; i = (i + 1) & mask) {
     const Slot& slot = table.slots[i];
-    if (slot.head == 0) return nullptr;
+    if (!Occupied(slot)) return nullptr;
     if (slot.key == key) return &slot;
   }
 }
@@ -49,19 +51,19 @@ KeyFrameIndex::Slot* KeyFrameIndex::FindOrInsert(Table* table, uint32_t key) {
     table->slots.assign(std::max<size_t>(1024, 2 * old.size()), Slot());
     const size_t mask = table->slots.size() - 1;
     for (const Slot& slot : old) {
-      if (slot.head == 0) continue;
+      if (!Occupied(slot)) continue;
       size_t i = Home(*table, slot.key);
-      while (table->slots[i].head != 0) i = (i + 1) & mask;
+      while (Occupied(table->slots[i])) i = (i + 1) & mask;
       table->slots[i] = slot;
     }
   }
   const size_t mask = table->slots.size() - 1;
   size_t i = Home(*table, key);
-  while (table->slots[i].head != 0 && table->slots[i].key != key) i = (i + 1) & mask;
+  while (Occupied(table->slots[i]) && table->slots[i].key != key) i = (i + 1) & mask;
   Slot& slot = table->slots[i];
-  if (slot.head == 0) {
+  if (!Occupied(slot)) {
+    slot = Slot();
     slot.key = key;
-    slot.count = 0;
     ++table->used;  // the caller gives it a posting
   }
   return &slot;
@@ -71,7 +73,7 @@ KeyFrameIndex::Slot* KeyFrameIndex::FindOrInsert(Table* table, uint32_t key) {
 void KeyFrameIndex::Erase(Table* table, Slot* slot) {
   const size_t mask = table->slots.size() - 1;
   size_t hole = static_cast<size_t>(slot - table->slots.data());
-  for (size_t j = (hole + 1) & mask; table->slots[j].head != 0; j = (j + 1) & mask) {
+  for (size_t j = (hole + 1) & mask; Occupied(table->slots[j]); j = (j + 1) & mask) {
     const size_t home = Home(*table, table->slots[j].key);
     // The entry at j may fill the hole unless its home lies cyclically in (hole, j].
     const bool home_between = hole <= j ? (home > hole && home <= j) : (home > hole || home <= j);
@@ -105,16 +107,29 @@ void KeyFrameIndex::Add(KeyFrameId keyframe, const std::vector<OrbDescriptor>& d
       if (slot->head != 0 && postings_[slot->head - 1].keyframe == id) continue;
       slot->head = NewPosting(id, slot->head);  // the pool is apart from the slots: `slot` stays valid
       ++slot->count;
+      ++linked_postings_;
     }
   ++keyframes_;
+  CompactIfDue();
 }
 
 void KeyFrameIndex::Remove(KeyFrameId keyframe, const std::vector<OrbDescriptor>& descriptors) {
   const int32_t id = static_cast<int32_t>(keyframe.value());
-  for (size_t t = 0; t < tables_.size(); ++t)
-    for (const OrbDescriptor& d : descriptors) {
-      Slot* slot = Find(&tables_[t], Key(static_cast<int>(t), d));
+  const bool in_runs = InRuns(id);
+  for (size_t t = 0; t < tables_.size(); ++t) {
+    std::vector<uint32_t> keys;
+    for (const OrbDescriptor& d : descriptors) keys.push_back(Key(static_cast<int>(t), d));
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    for (const uint32_t key : keys) {
+      Slot* slot = Find(&tables_[t], key);
       if (!slot) continue;
+      if (in_runs) {
+        // Its run entry stays, skipped, until the next compaction.
+        --slot->count;
+        ++removed_run_postings_;
+        continue;
+      }
       for (uint32_t* link = &slot->head; *link != 0;) {
         Posting& posting = postings_[*link - 1];
         if (posting.keyframe != id) {
@@ -124,10 +139,68 @@ void KeyFrameIndex::Remove(KeyFrameId keyframe, const std::vector<OrbDescriptor>
         free_postings_.push_back(*link - 1);
         *link = posting.next;
         --slot->count;
+        --linked_postings_;
       }
-      if (slot->head == 0) Erase(&tables_[t], slot);
+      if (!Occupied(*slot)) Erase(&tables_[t], slot);
     }
+  }
+  if (in_runs) {
+    if (removed_.size() <= static_cast<size_t>(id)) removed_.resize(static_cast<size_t>(id) + 1, 0);
+    removed_[id] = 1;
+    in_runs_[id] = 0;
+  }
   if (keyframes_ > 0) --keyframes_;
+  CompactIfDue();
+}
+
+void KeyFrameIndex::CompactIfDue() {
+  const double limit = std::max(static_cast<double>(options_.min_compaction_postings),
+                                options_.compaction_ratio * static_cast<double>(run_postings_));
+  if (static_cast<double>(linked_postings_) > limit || static_cast<double>(removed_run_postings_) > limit) Compact();
+}
+
+void KeyFrameIndex::Compact() {
+  for (Table& table : tables_) {
+    Table compacted;
+    size_t live_keys = 0;
+    for (const Slot& slot : table.slots) live_keys += Occupied(slot) && slot.count > 0;
+    size_t capacity = 1024;
+    while (10 * (live_keys + 1) > 7 * capacity) capacity *= 2;
+    compacted.slots.assign(capacity, Slot());
+    compacted.runs.reserve(table.runs.size() + linked_postings_ / tables_.size());
+    const size_t mask = capacity - 1;
+    // Slots in array order, each list's run then its linked postings: deterministic.
+    for (const Slot& slot : table.slots) {
+      if (!Occupied(slot) || slot.count == 0) continue;
+      const uint32_t begin = static_cast<uint32_t>(compacted.runs.size());
+      for (uint32_t r = slot.begin; r < slot.begin + slot.size; ++r)
+        if (!Skipped(table.runs[r])) compacted.runs.push_back(table.runs[r]);
+      for (uint32_t p = slot.head; p != 0; p = postings_[p - 1].next) compacted.runs.push_back(postings_[p - 1].keyframe);
+      MONOTAG_CHECK(compacted.runs.size() - begin == slot.count, "KeyFrameIndex: a key's count disagrees with its list");
+      size_t i = Home(compacted, slot.key);
+      while (Occupied(compacted.slots[i])) i = (i + 1) & mask;
+      Slot& moved = compacted.slots[i];
+      moved.key = slot.key;
+      moved.count = slot.count;
+      moved.begin = begin;
+      moved.size = static_cast<uint32_t>(compacted.runs.size()) - begin;
+      ++compacted.used;
+    }
+    table = std::move(compacted);
+  }
+  // Every keyframe still indexed now lives in the runs.
+  for (const Table& table : tables_)
+    for (const int32_t k : table.runs) {
+      if (in_runs_.size() <= static_cast<size_t>(k)) in_runs_.resize(static_cast<size_t>(k) + 1, 0);
+      in_runs_[k] = 1;
+    }
+  postings_.clear();
+  free_postings_.clear();
+  removed_.clear();
+  run_postings_ = 0;
+  for (const Table& table : tables_) run_postings_ += table.runs.size();
+  linked_postings_ = 0;
+  removed_run_postings_ = 0;
 }
 
 std::map<KeyFrameId, double> KeyFrameIndex::Scores(const std::vector<OrbDescriptor>& descriptors) const {
@@ -136,22 +209,27 @@ std::map<KeyFrameId, double> KeyFrameIndex::Scores(const std::vector<OrbDescript
   std::vector<double> sum;
   std::vector<char> touched;
   const double n = static_cast<double>(std::max<size_t>(1, keyframes_));
+  const auto add = [&](int32_t keyframe, double weight) {
+    const size_t slot = static_cast<size_t>(keyframe);
+    if (slot >= sum.size()) {
+      sum.resize(slot + 1, 0.0);
+      touched.resize(slot + 1, 0);
+    }
+    sum[slot] += weight;
+    touched[slot] = 1;
+  };
   for (const OrbDescriptor& d : descriptors)
     for (size_t t = 0; t < tables_.size(); ++t) {
-      const Slot* found = Find(tables_[t], Key(static_cast<int>(t), d));
-      if (!found) continue;
+      const Table& table = tables_[t];
+      const Slot* found = Find(table, Key(static_cast<int>(t), d));
+      if (!found || found->count == 0) continue;
       const double weight = std::log(n / static_cast<double>(found->count));
       if (weight <= 0.0) continue;
       // Each keyframe appears once per list: the order within it does not change the sums.
-      for (uint32_t p = found->head; p != 0; p = postings_[p - 1].next) {
-        const size_t slot = static_cast<size_t>(postings_[p - 1].keyframe);
-        if (slot >= sum.size()) {
-          sum.resize(slot + 1, 0.0);
-          touched.resize(slot + 1, 0);
-        }
-        sum[slot] += weight;
-        touched[slot] = 1;
-      }
+      const int32_t* run = table.runs.data() + found->begin;
+      for (uint32_t r = 0; r < found->size; ++r)
+        if (!Skipped(run[r])) add(run[r], weight);
+      for (uint32_t p = found->head; p != 0; p = postings_[p - 1].next) add(postings_[p - 1].keyframe, weight);
     }
   std::map<KeyFrameId, double> score;
   for (size_t slot = 0; slot < sum.size(); ++slot)

@@ -24,6 +24,11 @@ struct PlaceRecognitionOptions {
   int tables = 6;
   int bits = 20;
   uint32_t seed = 7;
+  // Posting lists are compacted into contiguous runs once the linked postings of keyframes
+  // added (or the runs' entries of keyframes removed) since the last compaction exceed this
+  // share of the runs (and a floor of `min_compaction_postings`).
+  double compaction_ratio = 0.25;
+  size_t min_compaction_postings = 24000;
 };
 
 class KeyFrameIndex {
@@ -37,13 +42,18 @@ class KeyFrameIndex {
   size_t size() const { return keyframes_; }
 
  private:
-  // Each table maps a key to its posting list (the keyframes holding it) by open addressing;
-  // the postings of all tables share one pool. About 8 bytes per posting and 17 per key: a
-  // hash node and a vector per key cost about 1 MB per keyframe of 2000 descriptors.
+  // Each table maps a key to its posting list (the keyframes holding it) by open addressing.
+  // A list is a contiguous run in the table's `runs` (keyframes indexed before the last
+  // compaction) followed by linked postings in a shared pool (those indexed since): a query
+  // reads a few thousand lists, and a linked list costs a cache miss per posting once the
+  // index outgrows the cache (200 keyframes: 89 ms a query, linked only). A keyframe removed
+  // from a run is skipped until the next compaction drops it. ~4-8 bytes per posting.
   struct Slot {
     uint32_t key = 0;
-    uint32_t head = 0;  // first posting + 1; 0: the slot is empty
-    uint32_t count = 0;
+    uint32_t count = 0;   // keyframes holding the key now
+    uint32_t head = 0;    // first linked posting + 1; 0: none
+    uint32_t begin = 0;   // the run in Table::runs
+    uint32_t size = 0;    // 0 with head 0: the slot is empty
   };
   struct Posting {
     int32_t keyframe = 0;
@@ -52,20 +62,30 @@ class KeyFrameIndex {
   struct Table {
     std::vector<Slot> slots;  // a power of two
     size_t used = 0;
+    std::vector<int32_t> runs;
   };
 
   uint32_t Key(int table, const OrbDescriptor& descriptor) const;
+  static bool Occupied(const Slot& slot) { return slot.head != 0 || slot.size != 0; }
   static size_t Home(const Table& table, uint32_t key);
   static const Slot* Find(const Table& table, uint32_t key);
   static Slot* Find(Table* table, uint32_t key);
   static Slot* FindOrInsert(Table* table, uint32_t key);
   static void Erase(Table* table, Slot* slot);
   uint32_t NewPosting(int32_t keyframe, uint32_t next);
+  bool InRuns(int32_t keyframe) const { return keyframe < static_cast<int32_t>(in_runs_.size()) && in_runs_[keyframe]; }
+  bool Skipped(int32_t keyframe) const { return keyframe < static_cast<int32_t>(removed_.size()) && removed_[keyframe]; }
+  void CompactIfDue();
+  void Compact();
 
+  PlaceRecognitionOptions options_;
   std::vector<std::vector<int>> bit_positions_;  // per table
   std::vector<Table> tables_;
   std::vector<Posting> postings_;
   std::vector<uint32_t> free_postings_;
+  std::vector<uint8_t> in_runs_;  // by keyframe id: its postings are in runs
+  std::vector<uint8_t> removed_;  // by keyframe id: removed, its run entries wait for compaction
+  size_t linked_postings_ = 0, run_postings_ = 0, removed_run_postings_ = 0;
   size_t keyframes_ = 0;
 };
 
