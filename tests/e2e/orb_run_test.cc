@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "e2e_support.h"
@@ -80,6 +81,67 @@ TEST(OrbRun, BlankStretchIsInvalidThenTrackingResumes) {
   const std::string events = ReadTextFile((out / "events.jsonl").string());
   EXPECT_TRUE(events.find("\"relocalization\"") != std::string::npos ||
               events.find("\"new_map\"") != std::string::npos);
+}
+
+// A cut back to where the recording started (room_loop's first 8 s, a blank, then its frames
+// 8-67 again): the most recent keyframes look at other walls, so relocalisation must find
+// the old place by place recognition; the same images then get the poses they had.
+TEST(OrbRun, ACutBackToAnOldPlaceIsRelocalisedByPlaceRecognition) {
+  const fs::path walk = Temp("cut_walk"), rec = Temp("cut_rec"), out = Temp("cut_out"), recent = Temp("cut_recent");
+  ASSERT_EQ(Monotag("synth --scenario room_loop --frames 240 --out " + walk.string() + " --force"), 0);
+  fs::remove_all(rec);
+  fs::create_directories(rec / "images");
+  for (const char* file : {"camera.yaml", "markers.json"}) fs::copy_file(walk / file, rec / file);
+  std::vector<int> sources;
+  for (int f = 0; f < 240; ++f) sources.push_back(f);
+  sources.insert(sources.end(), 10, -1);  // blank
+  for (int f = 8; f < 68; ++f) sources.push_back(f);
+  const auto image = [](int index) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", index);
+    return std::string(name);
+  };
+  std::string stamps;
+  for (int i = 0; i < static_cast<int>(sources.size()); ++i) {
+    const fs::path from = sources[i] < 0 ? fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png"
+                                         : walk / "images" / image(sources[i]);
+    fs::copy_file(from, rec / "images" / image(i));
+    stamps += std::to_string(i) + " " + std::to_string(i / 30.0) + "\n";
+  }
+  WriteFileAtomically((rec / "timestamps.txt").string(), stamps);
+  WriteFileAtomically((rec / "recording.json").string(),
+                      R"({"schema":"monotag.recording/1","video":"images/","timestamps":"timestamps.txt",)"
+                      R"("camera":"camera.yaml","markers":"markers.json","fps":30})");
+
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
+  const std::string events = ReadTextFile((out / "events.jsonl").string());
+  EXPECT_NE(events.find("\"relocalization\""), std::string::npos);
+  EXPECT_EQ(events.find("\"new_map\""), std::string::npos);
+  std::map<int, Eigen::Vector3d> centre;
+  for (const nlohmann::json& record : e2e::ReadJsonLines(out / "frames.jsonl"))
+    if (record["camera"]["valid"].get<bool>()) {
+      const auto& t = record["camera"]["world_from_camera"]["t_m"];
+      centre[record["frame"].get<int>()] = Eigen::Vector3d(t[0].get<double>(), t[1].get<double>(), t[2].get<double>());
+    }
+  double extent = 0.0, worst = 0.0;
+  int again = 0;
+  for (const auto& [f, c] : centre)
+    if (f < 240) extent = std::max(extent, (c - centre.begin()->second).norm());
+  for (int i = 0; i < 60; ++i) {
+    if (!centre.count(250 + i) || !centre.count(8 + i)) continue;
+    ++again;
+    worst = std::max(worst, (centre.at(250 + i) - centre.at(8 + i)).norm());
+  }
+  std::printf("after the cut: %d of 60 frames valid, worst distance to the same image's first pose %.3f %% of %.2f\n",
+              again, 100 * worst / extent, extent);
+  EXPECT_GE(again, 57);
+  EXPECT_LT(worst, 0.01 * extent);
+
+  // The recent keyframes alone cannot place it: the tracker starts a new map instead.
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + recent.string() +
+                    " --force --set tracker.relocalization_places=0"),
+            0);
+  EXPECT_NE(ReadTextFile((recent / "events.jsonl").string()).find("\"new_map\""), std::string::npos);
 }
 
 // EuRoC V1_01's first 4.75 s: the camera moves < 4 mm. No parallax: no pose at all, and the

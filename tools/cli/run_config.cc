@@ -80,6 +80,7 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"triangulation_neighbours", t.triangulation_neighbours},
           {"max_lost_frames", t.max_lost_frames},
           {"relocalization_keyframes", t.relocalization_keyframes},
+          {"relocalization_places", t.relocalization_places},
           {"final_bundle_iterations", t.final_bundle_iterations},
           {"loop_closure", t.loop.enabled},
           {"marker_loop_closure", t.loop.markers},
@@ -110,6 +111,7 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("triangulation_neighbours", &t->triangulation_neighbours);
   f.Get("max_lost_frames", &t->max_lost_frames);
   f.Get("relocalization_keyframes", &t->relocalization_keyframes);
+  f.Get("relocalization_places", &t->relocalization_places);
   f.Get("final_bundle_iterations", &t->final_bundle_iterations);
   f.Get("loop_closure", &t->loop.enabled);
   f.Get("marker_loop_closure", &t->loop.markers);
@@ -128,6 +130,7 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   if (t->orb.num_features < 100 || t->keyframe_interval < 1 || t->tracking.min_inliers < 6 ||
       !(t->tracking.search_radius_px > 0) || t->triangulation_neighbours < 1 || t->max_lost_frames < 0 ||
       t->final_bundle_iterations < 0 || !(t->loop.marker_min_correction_m >= 0) || t->loop.min_consistency < 0 ||
+      t->relocalization_keyframes < 0 || t->relocalization_places < 0 ||
       !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
     throw ConfigError("tracker: orb_features >= 100, keyframe_interval >= 1, min_tracking_inliers >= 6, "
                       "search_radius_px > 0, keyframe_inlier_ratio in (0, 1], the rest non-negative");

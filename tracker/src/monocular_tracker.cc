@@ -297,10 +297,25 @@ FrameTrackingResult MonocularTracker::Relocalize(const Map& map, const PendingFr
                                                 KeyFrameId* keyframe) const {
   FrameTrackingResult failed;
   failed.reason = "relocalization_failed";
-  int tried = 0;
-  for (auto it = map.keyframes().rbegin(); it != map.keyframes().rend() && tried < options_.relocalization_keyframes;
-       ++it, ++tried) {
-    const KeyFrame& kf = it->second;
+  // The most recent keyframes (a short gap), then the places that look most like this frame
+  // (the camera came back somewhere mapped long ago).
+  std::vector<KeyFrameId> tries;
+  for (auto it = map.keyframes().rbegin();
+       it != map.keyframes().rend() && static_cast<int>(tries.size()) < options_.relocalization_keyframes; ++it)
+    tries.push_back(it->first);
+  const size_t recent = tries.size();
+  if (const auto index = place_index_.find(static_cast<int>(map.id().value()));
+      index != place_index_.end() && options_.relocalization_places > 0) {
+    std::vector<std::pair<double, KeyFrameId>> places;
+    for (const auto& [k, score] : index->second.Scores(current.features.descriptors))
+      if (map.HasKeyFrame(k) && std::find(tries.begin(), tries.begin() + recent, k) == tries.begin() + recent)
+        places.push_back({score, k});
+    std::stable_sort(places.begin(), places.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (size_t i = 0; i < places.size() && static_cast<int>(i) < options_.relocalization_places; ++i)
+      tries.push_back(places[i].second);
+  }
+  for (const KeyFrameId id : tries) {
+    const KeyFrame& kf = map.keyframe(id);
     std::vector<OrbDescriptor> descriptors;
     std::vector<MapPointId> points;
     for (size_t i = 0; i < kf.keypoints.size(); ++i) {

@@ -53,6 +53,7 @@ struct MonocularTrackerOptions {
   double merge_max_anchor_disagreement_m = 0.05;  // between anchors registered in both
   AnchorMergeOptions anchor_merge;
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
+  int relocalization_places = 5;       // then the best place-recognition candidates
   int min_relocalization_inliers = 30;
   int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
   PlaceRecognitionOptions place_recognition;
