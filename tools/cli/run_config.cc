@@ -1,6 +1,7 @@
 #include "run_config.h"
 
 #include <algorithm>
+#include <sstream>
 
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
@@ -127,19 +128,37 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("loop_min_inliers", &t->loop.min_inliers);
   f.Get("loop_min_consistency", &t->loop.min_consistency);
   f.Finish();
-  if (t->orb.num_features < 100 || t->keyframe_interval < 1 || t->tracking.min_inliers < 6 ||
-      !(t->tracking.search_radius_px > 0) || t->triangulation_neighbours < 1 || t->max_lost_frames < 0 ||
-      t->final_bundle_iterations < 0 || !(t->loop.marker_min_correction_m >= 0) || t->loop.min_consistency < 0 ||
-      t->relocalization_keyframes < 0 || t->relocalization_places < 0 ||
-      !(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1))
-    throw ConfigError("tracker: orb_features >= 100, keyframe_interval >= 1, min_tracking_inliers >= 6, "
-                      "search_radius_px > 0, keyframe_inlier_ratio in (0, 1], the rest non-negative");
-  if (t->keyframe_min_inliers < 0 || t->weak_keyframe_interval < 1)
-    throw ConfigError("tracker: keyframe_min_inliers must be >= 0 and weak_keyframe_interval >= 1");
-  if (!(t->triangulation.min_baseline_depth_ratio >= 0) || !(t->merge_max_anchor_disagreement_m > 0) ||
-      t->anchor_merge.min_keyframes < 1 || !(t->anchor_merge.min_span_s >= 0) || !(t->anchor_merge.max_rms_px > 0))
-    throw ConfigError("tracker: min_baseline_depth_ratio >= 0, merge_max_anchor_disagreement_m > 0, "
-                      "anchor_merge_min_keyframes >= 1, anchor_merge_min_span_s >= 0, anchor_merge_max_rms_px > 0");
+  // One key per message, with the value that broke the rule.
+  const auto require = [](bool ok, const std::string& key, double value, const std::string& rule) {
+    if (!ok) {
+      std::ostringstream message;
+      message << "tracker." << key << " must be " << rule << ", got " << value;
+      throw ConfigError(message.str());
+    }
+  };
+  require(t->orb.num_features >= 100, "orb_features", t->orb.num_features, ">= 100");
+  require(t->keyframe_interval >= 1, "keyframe_interval", t->keyframe_interval, ">= 1");
+  require(t->keyframe_inlier_ratio > 0 && t->keyframe_inlier_ratio <= 1, "keyframe_inlier_ratio",
+          t->keyframe_inlier_ratio, "in (0, 1]");
+  require(t->keyframe_min_inliers >= 0, "keyframe_min_inliers", t->keyframe_min_inliers, ">= 0");
+  require(t->weak_keyframe_interval >= 1, "weak_keyframe_interval", t->weak_keyframe_interval, ">= 1");
+  require(t->tracking.min_inliers >= 6, "min_tracking_inliers", t->tracking.min_inliers, ">= 6");
+  require(t->tracking.search_radius_px > 0, "search_radius_px", t->tracking.search_radius_px, "positive");
+  require(t->triangulation_neighbours >= 1, "triangulation_neighbours", t->triangulation_neighbours, ">= 1");
+  require(t->triangulation.min_baseline_depth_ratio >= 0, "min_baseline_depth_ratio",
+          t->triangulation.min_baseline_depth_ratio, ">= 0");
+  require(t->max_lost_frames >= 0, "max_lost_frames", t->max_lost_frames, ">= 0");
+  require(t->relocalization_keyframes >= 0, "relocalization_keyframes", t->relocalization_keyframes, ">= 0");
+  require(t->relocalization_places >= 0, "relocalization_places", t->relocalization_places, ">= 0");
+  require(t->final_bundle_iterations >= 0, "final_bundle_iterations", t->final_bundle_iterations, ">= 0");
+  require(t->loop.marker_min_correction_m >= 0, "marker_loop_min_correction_m", t->loop.marker_min_correction_m,
+          ">= 0");
+  require(t->loop.min_consistency >= 0, "loop_min_consistency", t->loop.min_consistency, ">= 0");
+  require(t->merge_max_anchor_disagreement_m > 0, "merge_max_anchor_disagreement_m",
+          t->merge_max_anchor_disagreement_m, "positive");
+  require(t->anchor_merge.min_keyframes >= 1, "anchor_merge_min_keyframes", t->anchor_merge.min_keyframes, ">= 1");
+  require(t->anchor_merge.min_span_s >= 0, "anchor_merge_min_span_s", t->anchor_merge.min_span_s, ">= 0");
+  require(t->anchor_merge.max_rms_px > 0, "anchor_merge_max_rms_px", t->anchor_merge.max_rms_px, "positive");
 }
 
 nlohmann::json MetricJson(const MetricOptions& m) {
