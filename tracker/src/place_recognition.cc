@@ -175,7 +175,12 @@ void KeyFrameIndex::Compact() {
       const uint32_t begin = static_cast<uint32_t>(compacted.runs.size());
       for (uint32_t r = slot.begin; r < slot.begin + slot.size; ++r)
         if (!Skipped(table.runs[r])) compacted.runs.push_back(table.runs[r]);
-      for (uint32_t p = slot.head; p != 0; p = postings_[p - 1].next) compacted.runs.push_back(postings_[p - 1].keyframe);
+      for (uint32_t p = slot.head; p != 0; p = postings_[p - 1].next) {
+        const int32_t k = postings_[p - 1].keyframe;
+        compacted.runs.push_back(k);  // a keyframe added since the last compaction joins the runs
+        if (in_runs_.size() <= static_cast<size_t>(k)) in_runs_.resize(static_cast<size_t>(k) + 1, 0);
+        in_runs_[k] = 1;
+      }
       MONOTAG_CHECK(compacted.runs.size() - begin == slot.count, "KeyFrameIndex: a key's count disagrees with its list");
       size_t i = Home(compacted, slot.key);
       while (Occupied(compacted.slots[i])) i = (i + 1) & mask;
@@ -188,12 +193,6 @@ void KeyFrameIndex::Compact() {
     }
     table = std::move(compacted);
   }
-  // Every keyframe still indexed now lives in the runs.
-  for (const Table& table : tables_)
-    for (const int32_t k : table.runs) {
-      if (in_runs_.size() <= static_cast<size_t>(k)) in_runs_.resize(static_cast<size_t>(k) + 1, 0);
-      in_runs_[k] = 1;
-    }
   postings_.clear();
   free_postings_.clear();
   removed_.clear();

@@ -188,6 +188,7 @@ class MonocularTracker {
   // After a loss: descriptor matching against recent keyframes, PnP RANSAC on bearings, then
   // tracking from that pose. Returns the tracking result (ok = relocalised).
   FrameTrackingResult Relocalize(const Map& map, const PendingFrame& current, KeyFrameId* keyframe) const;
+  FrameTrackingResult RelocalizeAgainst(const Map& map, const PendingFrame& current, KeyFrameId keyframe) const;
 
   Camera camera_;
   MonocularTrackerOptions options_;
