@@ -77,14 +77,17 @@ TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup
     f.reading_and_markers_s = Seconds(start);
     f.prepared = run.tracker->PrepareFrame(f.frame.index, f.frame.timestamp_ns, f.frame.image,
                                            front_end ? &input : nullptr);
+    f.frame.image = Image();  // the features replace it; queued frames stay small
     return f;
   };
 
   // With two or more threads the front end runs up to kFramesAhead frames ahead of the
-  // tracker on its own thread (DESIGN.md §1: parallel front end, joined in frame order):
-  // a keyframe's bundle adjustment no longer stalls it. The first frame is prepared here: it
+  // tracker on its own thread (DESIGN.md §1: parallel front end, joined in frame order).
+  // A keyframe's bundle adjustment takes as long as the front end needs for 5-6 frames: a
+  // queue of 4 stalled the front end then and left the tracker waiting afterwards (desk_loop
+  // orb 5.9 -> 5.5 s with 16; 64 gave no more). The first frame is prepared here: it
   // creates the camera and the tracker.
-  constexpr int kFramesAhead = 4;
+  constexpr int kFramesAhead = 16;
   Progress progress(config.mode);
   std::optional<FrontEndFrame> current = next_frame();
   std::optional<PrefetchQueue<FrontEndFrame>> ahead;
