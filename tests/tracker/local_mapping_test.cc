@@ -63,6 +63,29 @@ TEST(LocalMapping, TriangulatesOntoTheTrueSurfacesAndRefines) {
   EXPECT_EQ(f.map.keyframe(a).camera_from_world.translation, f.renderer->Truth(20).world_from_camera.Inverse().translation);
 }
 
+// One point behind the cameras (a bad merge or association) must not stop the window's
+// solve: Ceres fails a problem whose cost cannot be evaluated at the start.
+TEST(LocalMapping, APointBehindTheCamerasIsDroppedAndTheWindowStillSolved) {
+  Fixture f;
+  const KeyFrameId a = f.AddKeyFrame(20);
+  const KeyFrameId b = f.AddKeyFrame(32);
+  ASSERT_GE(TriangulateNewPoints(f.renderer->camera(), &f.map, b, {a}), 200);
+  const MapPointId bad = f.map.map_points().begin()->first;
+  const Eigen::Vector3d centre_b = f.map.keyframe(b).camera_from_world.Inverse().translation;
+  Eigen::Vector3d& x = f.map.mutable_map_point(bad).position_world;
+  x = 2.0 * centre_b - x;  // mirrored through the camera centre: behind it
+  ASSERT_LT((f.map.keyframe(b).camera_from_world * x).z(), 0.0);
+  const Rigid3d truth_b = f.map.keyframe(b).camera_from_world;
+  f.map.mutable_keyframe(b).camera_from_world =
+      Rigid3d(truth_b.rotation, truth_b.translation + Eigen::Vector3d(0.01, -0.005, 0.003));
+  const LocalBundleResult result = LocalBundleAdjustment(f.renderer->camera(), &f.map, b);
+  EXPECT_EQ(result.free_keyframes, 1);
+  EXPECT_GE(result.removed_observations, 1);
+  EXPECT_FALSE(f.map.HasMapPoint(bad));
+  const double error = (f.map.keyframe(b).camera_from_world.Inverse().translation - truth_b.Inverse().translation).norm();
+  EXPECT_LT(error, 0.003);
+}
+
 }  // namespace
 }  // namespace monotag
 

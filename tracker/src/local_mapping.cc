@@ -256,11 +256,19 @@ LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vec
   std::array<double, 16> sigma_of_octave;
   for (int octave = 0; octave < 16; ++octave) sigma_of_octave[octave] = std::pow(1.2, octave);
   std::vector<std::pair<KeyFrameId, MapPointId>> observation_keys;
+  // Observations the cameras cannot project (a point behind one of them) would fail the
+  // whole solve: they stay out of it and are dropped with the outliers.
+  std::vector<std::pair<KeyFrameId, MapPointId>> unprojectable;
   for (size_t i = 0; i < point_ids.size(); ++i) {
     const MapPoint& p = *points[i];
     problem.points.push_back(p.position_world);
     for (const auto& [k, index] : p.observations) {
       const int s = slot.at(k);
+      const Eigen::Vector3d in_camera = problem.camera_from_world[s] * p.position_world;
+      if (in_camera.z() <= 0 || !camera.Project(in_camera)) {
+        unprojectable.push_back({k, point_ids[i]});
+        continue;
+      }
       const KeyPointObservation& kp = keyframe_of_slot[s]->keypoints[index];
       const double sigma = kp.octave >= 0 && kp.octave < 16 ? sigma_of_octave[kp.octave] : std::pow(1.2, kp.octave);
       problem.point_observations.push_back({s, static_cast<int>(i), kp.pixel, sigma});
@@ -318,6 +326,10 @@ LocalBundleResult AdjustKeyFrames(const Camera& camera, Map* map, const std::vec
   for (size_t i = 0; i < observation_keys.size(); ++i) {
     if (summary.point_chi2[i] <= options.chi2_threshold) continue;
     map->RemoveObservation(observation_keys[i].first, observation_keys[i].second);
+    ++result.removed_observations;
+  }
+  for (const auto& [k, p] : unprojectable) {
+    map->RemoveObservation(k, p);
     ++result.removed_observations;
   }
   // Marker observations the graph cannot explain leave their keyframe (back to front so
