@@ -94,11 +94,24 @@ void Map::UpdateConnections(KeyFrameId keyframe) {
     if (HasKeyFrame(other)) mutable_keyframe(other).covisibility.erase(keyframe);
   kf.covisibility = counts;
   for (const auto& [other, weight] : counts) mutable_keyframe(other).covisibility[keyframe] = weight;
-  if (!kf.parent.valid() && keyframe != keyframes_.begin()->first && !counts.empty()) {
-    const KeyFrameId parent = CovisibleKeyFrames(keyframe).front();
-    kf.parent = parent;
-    mutable_keyframe(parent).children.insert(keyframe);
+  if (!kf.parent.valid() && keyframe != keyframes_.begin()->first) {
+    // A keyframe that had no connections when it was made may have children by now: it
+    // joins the tree under its most covisible keyframe outside its own subtree.
+    for (const KeyFrameId candidate : CovisibleKeyFrames(keyframe)) {
+      if (IsInSubtree(candidate, keyframe)) continue;
+      kf.parent = candidate;
+      mutable_keyframe(candidate).children.insert(keyframe);
+      break;
+    }
   }
+}
+
+bool Map::IsInSubtree(KeyFrameId keyframe, KeyFrameId root, KeyFrameId erased, KeyFrameId erased_parent) const {
+  // At most one step per keyframe: a longer walk could only be a cycle, and is refused.
+  size_t steps = 0;
+  for (KeyFrameId walk = keyframe; walk.valid(); walk = walk == erased ? erased_parent : keyframe_at(walk).parent)
+    if (walk == root || ++steps > keyframes_.size() + 1) return true;
+  return false;
 }
 
 std::vector<KeyFrameId> Map::CovisibleKeyFrames(KeyFrameId keyframe, int min_weight) const {
@@ -135,15 +148,9 @@ void Map::EraseKeyFrame(KeyFrameId keyframe) {
     KeyFrame& c = mutable_keyframe(child);
     KeyFrameId new_parent = parent;
     for (const KeyFrameId candidate : CovisibleKeyFrames(child)) {
-      // A child may not adopt one of its own descendants.
-      // The walk up may pass the erased keyframe (a sibling's subtree): go on to its parent.
-      KeyFrameId walk = candidate;
-      bool descendant = false;
-      while (walk.valid() && !descendant) {
-        descendant = walk == child;
-        walk = walk == keyframe ? parent : keyframe_at(walk).parent;
-      }
-      if (!descendant) {
+      // A child may not adopt one of its own descendants. The walk up may pass the erased
+      // keyframe (a sibling's subtree): it goes on to its parent.
+      if (!IsInSubtree(candidate, child, keyframe, parent)) {
         new_parent = candidate;
         break;
       }

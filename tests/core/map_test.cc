@@ -227,6 +227,33 @@ TEST(Map, ErasingAKeyFrameWithSeveralSubtrees) {
   }
 }
 
+// A keyframe made without connections (a marker-only keyframe) may have children by the
+// time it shares points: it must not hang itself under one of them (a cycle in the tree
+// made every later walk up endless).
+TEST(Map, ALateConnectedKeyFrameJoinsTheTreeOutsideItsSubtree) {
+  Map map{MapId(0)};
+  std::vector<KeyFrameId> k;
+  for (int i = 0; i < 3; ++i) k.push_back(map.AddKeyFrame(MakeKeyFrame(i, 0.1 * i, 20)));
+  std::vector<int> next_keypoint(3, 0);
+  auto share = [&](int a, int b, int count) {
+    for (int n = 0; n < count; ++n) {
+      const MapPointId point = map.AddMapPoint(Eigen::Vector3d(n, 0, 5), {}, k[a]);
+      map.AddObservation(k[a], next_keypoint[a]++, point);
+      map.AddObservation(k[b], next_keypoint[b]++, point);
+    }
+  };
+  map.UpdateConnections(k[1]);  // no points yet: no parent
+  EXPECT_FALSE(map.keyframe(k[1]).parent.valid());
+  share(1, 2, 10);
+  map.UpdateConnections(k[2]);  // 2 hangs under 1
+  ASSERT_EQ(map.keyframe(k[2]).parent, k[1]);
+  share(0, 1, 3);  // 1 now sees the root, less than it sees its own child
+  map.UpdateConnections(k[1]);
+  EXPECT_EQ(map.keyframe(k[1]).parent, k[0]);
+  EXPECT_TRUE(map.IsInSubtree(k[2], k[0]));
+  EXPECT_FALSE(map.IsInSubtree(k[0], k[2]));
+}
+
 TEST(Atlas, MapsGetTheirOwnIds) {
   Atlas atlas;
   EXPECT_EQ(atlas.current(), nullptr);

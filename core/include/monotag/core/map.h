@@ -117,6 +117,10 @@ class Map {
   void UpdateConnections(KeyFrameId keyframe);
   // Keyframes sharing at least `min_weight` points, most covisible first (ties by id).
   std::vector<KeyFrameId> CovisibleKeyFrames(KeyFrameId keyframe, int min_weight = 1) const;
+  // Whether `root` is `keyframe` or one of its ancestors in the spanning tree; during an
+  // erase, `erased` (gone from the map) stands for a step to `erased_parent`.
+  bool IsInSubtree(KeyFrameId keyframe, KeyFrameId root, KeyFrameId erased = KeyFrameId(),
+                   KeyFrameId erased_parent = KeyFrameId()) const;
 
   // Static markers (metric SLAM). A map is metric once marker sides fix its scale.
   bool metric() const { return metric_; }
