@@ -52,7 +52,7 @@ target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monota
 add_dependencies(e2e_test monotag)
 
 monotag_add_test(tracker_test
-  SOURCES tracker/rigid_group_pose_test.cc tracker/two_view_initializer_test.cc tracker/frame_tracker_test.cc tracker/local_mapping_test.cc
+  SOURCES tracker/rigid_group_pose_test.cc tracker/two_view_initializer_test.cc tracker/frame_tracker_test.cc tracker/local_mapping_test.cc tracker/point_fusion_test.cc
     tracker/marker_tracking_test.cc tracker/map_merging_test.cc tracker/place_recognition_test.cc tracker/loop_consistency_test.cc
     tracker/marker_reconstruction_test.cc tracker/interval_closure_test.cc tracker/pose_support_test.cc
   LIBS monotag::tracker monotag::plugins monotag::synth)

@@ -7,6 +7,7 @@ add_library(monotag_tracker
   src/frame_tracker.cc
   src/interval_closure.cc
   src/local_mapping.cc
+  src/point_fusion.cc
   src/loop_closing.cc
   src/loop_consistency.cc
   src/map_correction.cc

@@ -53,6 +53,32 @@ TEST(OrbRun, DeskLoopShapeIsAccurateAndRunsAreByteIdentical) {
   }
 }
 
+// `tracker.fuse_points` (off by default): the same evidence in fewer points, as accurate.
+TEST(OrbRun, PointFusionKeepsFewerPointsAndTheAccuracy) {
+  const fs::path rec = Temp("fusion_rec");
+  ASSERT_EQ(Monotag("synth --scenario no_markers --frames 90 --out " + rec.string() + " --force"), 0);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  double length = 0.0;
+  for (size_t i = 1; i < truth.size(); ++i)
+    length += (truth[i].world_from_body.translation - truth[i - 1].world_from_body.translation).norm();
+  std::map<bool, int> points;
+  for (const bool fuse : {false, true}) {
+    const fs::path out = Temp(fuse ? "fusion_on" : "fusion_off");
+    ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force --set tracker.fuse_points=" +
+                      (fuse ? "true" : "false")),
+              0);
+    const nlohmann::json summary = e2e::ReadJson(out / "summary.json");
+    points[fuse] = summary["maps"][0]["map_points"].get<int>();
+    const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(out.string()), truth, {});
+    ASSERT_GE(report.maps.size(), 1u);
+    std::printf("fusion %s: %d points, %d frames, Sim(3) ATE %.2f mm\n", fuse ? "on" : "off", points[fuse],
+                report.maps[0].frames, 1000 * report.maps[0].ate_rmse_m);
+    EXPECT_LE(report.maps[0].ate_rmse_m, 0.005 * length);
+    EXPECT_GE(report.maps[0].frames, 0.95 * 90);
+  }
+  EXPECT_LT(points[true], points[false]);
+}
+
 // A blank stretch: invalid frames there (never an interpolated pose), then tracking resumes
 // by relocalisation or in a new map.
 TEST(OrbRun, BlankStretchIsInvalidThenTrackingResumes) {

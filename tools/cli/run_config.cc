@@ -87,6 +87,7 @@ nlohmann::json TrackerJson(const MonocularTrackerOptions& t) {
           {"marker_loop_closure", t.loop.markers},
           {"marker_loop_min_correction_m", t.loop.marker_min_correction_m},
           {"cull_points", t.cull_points},
+          {"fuse_points", t.fuse_points},
           {"cull_keyframes", t.cull_keyframes},
           {"merge_maps", t.merge_maps},
           {"merge_by_place", t.merge_by_place},
@@ -118,6 +119,7 @@ void ReadTracker(const nlohmann::json& json, MonocularTrackerOptions* t) {
   f.Get("marker_loop_closure", &t->loop.markers);
   f.Get("marker_loop_min_correction_m", &t->loop.marker_min_correction_m);
   f.Get("cull_points", &t->cull_points);
+  f.Get("fuse_points", &t->fuse_points);
   f.Get("cull_keyframes", &t->cull_keyframes);
   f.Get("merge_maps", &t->merge_maps);
   f.Get("merge_by_place", &t->merge_by_place);

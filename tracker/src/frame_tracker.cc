@@ -17,6 +17,11 @@ std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& featu
   return keypoints;
 }
 
+int PredictedOctave(int reference_octave, double reference_distance, double distance, double scale_factor) {
+  const double shift = std::log(reference_distance / distance) / std::log(scale_factor);
+  return std::max(0, reference_octave + static_cast<int>(std::lround(shift)));
+}
+
 FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
                                const OrbFeatures& features, const Rigid3d& predicted_camera_from_world,
                                const FrameTrackingOptions& options, const std::vector<MapPoint*>* resolved) {
@@ -26,7 +31,6 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
 
   std::vector<ProjectedPoint> projected;
   std::vector<MapPointId> projected_ids;
-  const double log_scale = std::log(options.scale_factor);
   // The few reference keyframes of the candidates, looked up and inverted once each.
   struct Reference {
     const KeyFrame* keyframe = nullptr;
@@ -49,10 +53,8 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
       }
       const double reference_distance = (point.position_world - reference.centre).norm();
       const double distance = (point.position_world - predicted_centre).norm();
-      const int reference_octave = reference.keyframe->keypoints[point.observations.at(point.reference)].octave;
-      octave = reference_octave +
-               static_cast<int>(std::lround(std::log(reference_distance / distance) / log_scale));
-      octave = std::max(0, octave);
+      octave = PredictedOctave(reference.keyframe->keypoints[point.observations.at(point.reference)].octave,
+                               reference_distance, distance, options.scale_factor);
     }
     projected.push_back({*pixel, octave, point.descriptor});
     projected_ids.push_back(id);

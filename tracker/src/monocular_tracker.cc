@@ -582,6 +582,11 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
     StageTimer timer(&timings_.triangulation_s);
     created = TriangulateNewPoints(camera_, map, keyframe, neighbours, options_.triangulation);
   }
+  int fused = 0;
+  if (options_.fuse_points) {
+    StageTimer timer(&timings_.triangulation_s);
+    fused = FuseNewPoints(camera_, map, keyframe, options_.point_fusion).merged;
+  }
   {
     StageTimer timer(&timings_.local_bundle_s);
     LocalBundleAdjustment(camera_, map, keyframe, options_.local_bundle);
@@ -597,6 +602,7 @@ void MonocularTracker::AddKeyFrame(Map* map, const PendingFrame& current, const 
   }
   events_.push_back({"keyframe", current.frame, current.timestamp_ns, current_map_,
                      std::to_string(tracked.inliers) + " tracked, " + std::to_string(created) + " new points, " +
+                         (options_.fuse_points ? std::to_string(fused) + " fused, " : std::string()) +
                          std::to_string(culled) + " points culled, " + std::to_string(culled_keyframes) +
                          " redundant keyframes culled"});
   {

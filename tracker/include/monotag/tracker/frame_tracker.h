@@ -32,6 +32,10 @@ struct FrameTrackingResult {
   std::vector<MapPointId> visible;  // candidates that projected into the image
 };
 
+// The octave at which a point seen at `reference_octave` from `reference_distance` should
+// be found from `distance` (one octave per factor `scale_factor`, never below 0).
+int PredictedOctave(int reference_octave, double reference_distance, double distance, double scale_factor);
+
 // A frame's features as the keypoints of a keyframe.
 std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& features);
 

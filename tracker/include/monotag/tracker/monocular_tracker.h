@@ -5,7 +5,8 @@
 // is metric), keyframes on a schedule or when tracking thins out, triangulation and local
 // bundle adjustment on every keyframe, metricisation and anchor registration, relocalisation
 // against recent keyframes or registered anchors after a loss, and a new map when that keeps
-// failing. Loop closure is not part of it yet. The tracker is the only writer of the Atlas.
+// failing; loop closure and map merging at keyframes. The tracker is the only writer of the
+// Atlas.
 
 #include <map>
 #include <optional>
@@ -21,6 +22,7 @@
 #include "monotag/tracker/loop_closing.h"
 #include "monotag/tracker/map_merging.h"
 #include "monotag/tracker/marker_tracking.h"
+#include "monotag/tracker/point_fusion.h"
 #include "monotag/tracker/stage_timings.h"
 #include "monotag/tracker/two_view_initializer.h"
 
@@ -46,6 +48,11 @@ struct MonocularTrackerOptions {
   int max_lost_frames = 15;         // then the next initialisation starts a new map
   bool cull_points = true;          // CullRecentMapPoints at every keyframe
   PointCullingOptions point_culling;
+  // FuseNewPoints after every keyframe's triangulation. Off by default: it keeps a long
+  // ORB-only recording's map small and its tracking steadier, but the metric (full) runs
+  // measured less accurate with it (benchmarks/RESULTS.md, "Long recordings").
+  bool fuse_points = false;
+  PointFusionOptions point_fusion;
   bool cull_keyframes = true;       // CullRedundantKeyFrames after every local BA
   KeyFrameCullingOptions keyframe_culling;
   bool merge_maps = true;           // a map seen again from another one merges into it
