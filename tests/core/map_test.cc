@@ -186,20 +186,30 @@ TEST(Map, AbsorbingAMapKeepsEveryReferenceAndPose) {
   EXPECT_THROW(here.map.Absorb(&here.map, here.kfs[0]), RunError);
 }
 
+// Keyframes along x, and points shared by pairs of them on the next free keypoints.
+struct KeyFrameChain {
+  Map* map;
+  std::vector<KeyFrameId> keyframes;
+  std::vector<int> next_keypoint;
+  KeyFrameChain(Map* m, int count) : map(m), next_keypoint(count, 0) {
+    for (int i = 0; i < count; ++i) keyframes.push_back(map->AddKeyFrame(MakeKeyFrame(i, 0.1 * i, 20)));
+  }
+  void Share(int a, int b, int count) {
+    for (int n = 0; n < count; ++n) {
+      const MapPointId point = map->AddMapPoint(Eigen::Vector3d(n, 0, 5), {}, keyframes[a]);
+      map->AddObservation(keyframes[a], next_keypoint[a]++, point);
+      map->AddObservation(keyframes[b], next_keypoint[b]++, point);
+    }
+  }
+};
+
 // Erasing a keyframe with two children: re-parenting one may look at a keyframe in the other
 // child's subtree, whose way up passes the erased keyframe.
 TEST(Map, ErasingAKeyFrameWithSeveralSubtrees) {
   Map map{MapId(0)};
-  std::vector<KeyFrameId> k;
-  for (int i = 0; i < 5; ++i) k.push_back(map.AddKeyFrame(MakeKeyFrame(i, 0.1 * i, 20)));
-  std::vector<int> next_keypoint(5, 0);
-  auto share = [&](int a, int b, int count) {
-    for (int n = 0; n < count; ++n) {
-      const MapPointId point = map.AddMapPoint(Eigen::Vector3d(n, 0, 5), {}, k[a]);
-      map.AddObservation(k[a], next_keypoint[a]++, point);
-      map.AddObservation(k[b], next_keypoint[b]++, point);
-    }
-  };
+  KeyFrameChain chain(&map, 5);
+  const std::vector<KeyFrameId>& k = chain.keyframes;
+  auto share = [&](int a, int b, int count) { chain.Share(a, b, count); };
   share(0, 1, 5);
   share(1, 2, 5);
   share(1, 3, 5);
@@ -232,16 +242,9 @@ TEST(Map, ErasingAKeyFrameWithSeveralSubtrees) {
 // made every later walk up endless).
 TEST(Map, ALateConnectedKeyFrameJoinsTheTreeOutsideItsSubtree) {
   Map map{MapId(0)};
-  std::vector<KeyFrameId> k;
-  for (int i = 0; i < 3; ++i) k.push_back(map.AddKeyFrame(MakeKeyFrame(i, 0.1 * i, 20)));
-  std::vector<int> next_keypoint(3, 0);
-  auto share = [&](int a, int b, int count) {
-    for (int n = 0; n < count; ++n) {
-      const MapPointId point = map.AddMapPoint(Eigen::Vector3d(n, 0, 5), {}, k[a]);
-      map.AddObservation(k[a], next_keypoint[a]++, point);
-      map.AddObservation(k[b], next_keypoint[b]++, point);
-    }
-  };
+  KeyFrameChain chain(&map, 3);
+  const std::vector<KeyFrameId>& k = chain.keyframes;
+  auto share = [&](int a, int b, int count) { chain.Share(a, b, count); };
   map.UpdateConnections(k[1]);  // no points yet: no parent
   EXPECT_FALSE(map.keyframe(k[1]).parent.valid());
   share(1, 2, 10);
