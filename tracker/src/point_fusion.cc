@@ -135,6 +135,8 @@ PointFusionResult FuseNewPoints(const Camera& camera, Map* map, KeyFrameId keyfr
       if (touched.back() != target) touched.push_back(target);
     }
   }
+  // The new keyframe and the targets that changed; other observers of a merged point keep
+  // their covisibility weights until their next update (a local BA window, a later fusion).
   for (const KeyFrameId k : touched) map->UpdateConnections(k);
   return result;
 }
