@@ -17,6 +17,20 @@ std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& featu
   return keypoints;
 }
 
+std::vector<OrbKeypoint> ToOrbKeypoints(const std::vector<KeyPointObservation>& keypoints, double scale_factor) {
+  std::vector<OrbKeypoint> out;
+  out.reserve(keypoints.size());
+  for (const KeyPointObservation& k : keypoints) {
+    OrbKeypoint kp;
+    kp.pixel = k.pixel;
+    kp.octave = k.octave;
+    kp.angle_rad = k.angle_rad;
+    kp.scale = static_cast<float>(std::pow(scale_factor, k.octave));
+    out.push_back(kp);
+  }
+  return out;
+}
+
 int PredictedOctave(int reference_octave, double reference_distance, double distance, double scale_factor) {
   const double shift = std::log(reference_distance / distance) / std::log(scale_factor);
   return std::max(0, reference_octave + static_cast<int>(std::lround(shift)));

@@ -8,6 +8,7 @@
 #include "monotag/backend/pose_graph.h"
 #include "monotag/core/alignment.h"
 #include "monotag/frontend/orb_matcher.h"
+#include "monotag/tracker/frame_tracker.h"
 #include "monotag/tracker/map_correction.h"
 
 namespace monotag {
@@ -143,15 +144,7 @@ LoopResult VerifyPlace(const Camera& camera, const Map& current_map, KeyFrameId 
     projected.push_back({*pixel, candidate_map.keyframe(first_keyframe).keypoints[first_index].octave, point.descriptor});
     projected_ids.push_back(p);
   }
-  std::vector<OrbKeypoint> keypoints;
-  for (const KeyPointObservation& k : current.keypoints) {
-    OrbKeypoint kp;
-    kp.pixel = k.pixel;
-    kp.octave = k.octave;
-    kp.angle_rad = k.angle_rad;
-    kp.scale = static_cast<float>(std::pow(1.2, k.octave));
-    keypoints.push_back(kp);
-  }
+  const std::vector<OrbKeypoint> keypoints = ToOrbKeypoints(current.keypoints, 1.2);
   ProjectionMatchOptions projection;
   projection.octave_tolerance = 2;
   const std::vector<DescriptorMatch> guided = MatchByProjection(keypoints, descriptors, projected, projection);

@@ -30,6 +30,12 @@ std::vector<KeyFrameId> FusionTargets(const Map& map, KeyFrameId keyframe, const
   return targets;
 }
 
+// Whether a predicted pixel lies within the chi-square radius of a keypoint (octave sigma).
+bool WithinChi2(const Eigen::Vector2d& pixel, const KeyPointObservation& keypoint, const PointFusionOptions& options) {
+  const double sigma = std::pow(options.scale_factor, keypoint.octave);
+  return (pixel - keypoint.pixel).squaredNorm() <= options.chi2_threshold * sigma * sigma;
+}
+
 // Whether `position` explains every observation of `point` (in front of each camera, within
 // the chi-square radius of its keypoint): a merge must not leave an observation that the
 // bundle adjustment cannot evaluate or would only drop.
@@ -41,9 +47,7 @@ bool ExplainsObservations(const Camera& camera, const Map& map, const Eigen::Vec
     if (in_camera.z() <= 0) return false;
     const auto pixel = camera.Project(in_camera);
     if (!pixel) return false;
-    const KeyPointObservation& kp = kf.keypoints[index];
-    const double sigma = std::pow(options.scale_factor, kp.octave);
-    if ((*pixel - kp.pixel).squaredNorm() > options.chi2_threshold * sigma * sigma) return false;
+    if (!WithinChi2(*pixel, kf.keypoints[index], options)) return false;
   }
   return true;
 }
@@ -89,25 +93,13 @@ PointFusionResult FuseNewPoints(const Camera& camera, Map* map, KeyFrameId keyfr
       pixels.push_back(*pixel);
     }
     if (projected.empty()) continue;
-    std::vector<OrbKeypoint> keypoints;
-    keypoints.reserve(t.keypoints.size());
-    for (const KeyPointObservation& k : t.keypoints) {
-      OrbKeypoint kp;
-      kp.pixel = k.pixel;
-      kp.octave = k.octave;
-      kp.angle_rad = k.angle_rad;
-      kp.scale = static_cast<float>(std::pow(options.scale_factor, k.octave));
-      keypoints.push_back(kp);
-    }
     const std::vector<DescriptorMatch> matches =
-        MatchByProjection(keypoints, KeyPointDescriptors(t), projected, matching);
+        MatchByProjection(ToOrbKeypoints(t.keypoints, options.scale_factor), KeyPointDescriptors(t), projected, matching);
     for (const DescriptorMatch& m : matches) {
       const MapPointId id = ids[m.first];
       const int index = m.second;
       if (!map->HasMapPoint(id)) continue;  // merged away by an earlier match
-      const KeyPointObservation& kp = map->keyframe(target).keypoints[index];
-      const double sigma = std::pow(options.scale_factor, kp.octave);
-      if ((pixels[m.first] - kp.pixel).squaredNorm() > options.chi2_threshold * sigma * sigma) continue;
+      if (!WithinChi2(pixels[m.first], map->keyframe(target).keypoints[index], options)) continue;
       const MapPointId existing = map->keyframe(target).point_of_keypoint[index];
       if (!existing.valid()) {
         if (map->map_point(id).observations.count(target)) continue;

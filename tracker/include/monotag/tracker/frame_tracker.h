@@ -38,6 +38,8 @@ int PredictedOctave(int reference_octave, double reference_distance, double dist
 
 // A frame's features as the keypoints of a keyframe.
 std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& features);
+// And back: a keyframe's keypoints as the matcher takes them (descriptors apart).
+std::vector<OrbKeypoint> ToOrbKeypoints(const std::vector<KeyPointObservation>& keypoints, double scale_factor);
 
 // `resolved`: the candidates' map points in the same order, when the caller holds them (the
 // tracker's cached local map); otherwise each is looked up.
