@@ -1,9 +1,9 @@
 cmake_minimum_required(VERSION 3.20)
 project(MonoTag VERSION 0.1.0 LANGUAGES CXX)
 
-# Module layering (a DAG; each folder is one target, see DESIGN.md §2):
+# Module layering (a DAG; each folder is one target, see docs/architecture.md):
 #   core -> frontend -> (plugins, backend) -> tracker -> calib -> tools
-#   core -> benchmarks/eval
+#   core -> tools/eval
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -37,7 +37,7 @@ add_subdirectory(frontend)
 add_subdirectory(plugins)
 add_subdirectory(backend)
 add_subdirectory(tracker)
-add_subdirectory(benchmarks/eval)
+add_subdirectory(tools/eval)
 add_subdirectory(tools/synth)
 add_subdirectory(tools/cli)
 

@@ -10,7 +10,7 @@ function(monotag_add_test name)
   target_link_libraries(${name} PRIVATE monotag_test_main ${ARG_LIBS} monotag_warnings)
   target_compile_definitions(${name} PRIVATE
     MONOTAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    MONOTAG_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+    MONOTAG_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 

@@ -45,7 +45,7 @@ struct FastSquareWorkspace {
 };
 
 // Markers found in `gray` (corners in the canonical order and pixel convention of
-// DESIGN.md §3; with edge_fit, refined, and a marker whose fit fails is not reported),
+// docs/conventions.md; with edge_fit, refined, and a marker whose fit fails is not reported),
 // unsorted.
 std::vector<MarkerDetection> DetectSquaresFast(const Image& gray, const cv::aruco::Dictionary& dictionary,
                                                const FastSquareOptions& options, FastSquareWorkspace* workspace);

@@ -136,7 +136,7 @@ TEST(FullRun, AmbiguousSmallMarkerNeverMakesThePoseJump) {
 }
 
 // A map that never sees an anchor has no scale: nothing is published and the summary says why.
-// The transition-map rule (DESIGN.md §5): an ORB map started on the walk between the
+// The transition-map rule (docs/method.md): an ORB map started on the walk between the
 // stations sees station B's anchors but cannot become metric (the metricisation gate is set
 // out of reach); after 2 s of strong anchor evidence a marker-seeded metric map starts and
 // publishes metric poses, while the arbitrary map is kept (and not published).
@@ -239,8 +239,7 @@ TEST(FullRun, NoMarkersPublishesNothingAndSaysWhy) {
 // within 2 mm and its mutual marker distances match the marker-only reconstruction's
 // within 1 %.
 TEST(FullRun, RealArucoVideoMarkerMapMatchesTheMarkerOnlyOne) {
-  const std::string dir = std::string(MONOTAG_SHARED_DATA_DIR) + "/aruco_single";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  const std::string dir = std::string(MONOTAG_DATA_DIR) + "/aruco_single";
   const std::string common = " --calib " + dir + "/intrinsics.yml --markers " + MONOTAG_SOURCE_DIR +
                              "/data/aruco_single/markers.json --force";
   const fs::path full = Temp("aruco_full"), markers = Temp("aruco_markers");

@@ -20,7 +20,7 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
-const std::string kShared = MONOTAG_SHARED_DATA_DIR;
+const std::string kData = MONOTAG_DATA_DIR;
 
 using e2e::Monotag;
 
@@ -158,8 +158,7 @@ TEST(Detect, BadInputIsRefusedAndNothingIsOverwritten) {
 }
 
 TEST(MarkerRun, RealArucoVideoGivesACoplanarSheet) {
-  const std::string dir = kShared + "/aruco_single";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  const std::string dir = kData + "/aruco_single";
   const fs::path out = Temp("aruco_out");
   ASSERT_EQ(Monotag("run " + dir + "/video.avi --mode markers --calib " + dir + "/intrinsics.yml --markers " +
                     MONOTAG_SOURCE_DIR + "/data/aruco_single/markers.json --out " + out.string() + " --force"),

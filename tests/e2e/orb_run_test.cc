@@ -170,15 +170,14 @@ TEST(OrbRun, ACutBackToAnOldPlaceIsRelocalisedByPlaceRecognition) {
   EXPECT_NE(ReadTextFile((recent / "events.jsonl").string()).find("\"new_map\""), std::string::npos);
 }
 
-// EuRoC V1_01's first 4.75 s: the camera moves < 4 mm. No parallax: no pose at all, and the
+// EuRoC V1_01's first 4.5 s (every 5th frame): the camera moves < 4 mm. No parallax: no pose at all, and the
 // summary says why.
 TEST(OrbRun, StationaryEurocStartPublishesNoPose) {
-  const std::string path = std::string(MONOTAG_SHARED_DATA_DIR) + "/euroc_v101_micro";
-  if (!fs::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = std::string(MONOTAG_DATA_DIR) + "/euroc_v101_micro";
   const fs::path out = Temp("euroc");
   ASSERT_EQ(Monotag("run " + path + " --mode orb --out " + out.string() + " --force"), 0);
   const nlohmann::json summary = nlohmann::json::parse(ReadTextFile((out / "summary.json").string()));
-  EXPECT_EQ(summary["frames"], 95);
+  EXPECT_EQ(summary["frames"], 19);
   EXPECT_EQ(summary["valid_frames"], 0);
   EXPECT_NE(summary["no_pose_because"].get<std::string>().find("parallax"), std::string::npos);
 }

@@ -10,15 +10,14 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
-const std::string kShared = MONOTAG_SHARED_DATA_DIR;
+const std::string kData = MONOTAG_DATA_DIR;
 
 std::string Temp(const std::string& name) {
   return (fs::temp_directory_path() / ("monotag_calib_" + name)).string();
 }
 
 TEST(CalibrationIo, ReadsOpenCvYaml) {
-  const std::string path = kShared + "/aruco_single/intrinsics.yml";
-  if (!fs::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = kData + "/aruco_single/intrinsics.yml";
   const Camera camera = ReadCalibration(path);
   EXPECT_EQ(camera.model(), CameraModelType::kRadTan);
   EXPECT_EQ(camera.width(), 640);
@@ -29,8 +28,7 @@ TEST(CalibrationIo, ReadsOpenCvYaml) {
 }
 
 TEST(CalibrationIo, ReadsEurocSensorYaml) {
-  const std::string path = kShared + "/euroc_v101_micro/cam0/sensor.yaml";
-  if (!fs::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = kData + "/euroc_v101_micro/cam0/sensor.yaml";
   const Camera camera = ReadCalibration(path);
   EXPECT_EQ(camera.model(), CameraModelType::kRadTan);
   EXPECT_EQ(camera.width(), 752);

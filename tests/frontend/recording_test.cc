@@ -11,7 +11,7 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
-const std::string kShared = MONOTAG_SHARED_DATA_DIR;
+const std::string kData = MONOTAG_DATA_DIR;
 
 fs::path MakeImageFolder(const std::string& name, const std::vector<cv::Size>& sizes) {
   const fs::path dir = fs::temp_directory_path() / ("monotag_rec_" + name);
@@ -101,12 +101,11 @@ TEST(Recording, UnreadableInputsAreIoErrors) {
 }
 
 TEST(Recording, ReadsEurocLayoutWithCalibration) {
-  const std::string path = kShared + "/euroc_v101_micro";
-  if (!fs::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = kData + "/euroc_v101_micro";
   Recording recording = OpenRecording(path, {});
   ASSERT_TRUE(recording.camera.has_value());
   EXPECT_EQ(recording.camera->width(), 752);
-  EXPECT_EQ(recording.frames->frame_count(), 95);
+  EXPECT_EQ(recording.frames->frame_count(), 19);  // every 5th of the first 95 frames
   RecordingFrame frame;
   ASSERT_TRUE(recording.frames->Next(&frame));
   EXPECT_EQ(frame.timestamp_ns, 1403715273262142976);
@@ -115,8 +114,7 @@ TEST(Recording, ReadsEurocLayoutWithCalibration) {
 }
 
 TEST(Recording, StreamsAVideoFile) {
-  const std::string path = kShared + "/aruco_single/video.avi";
-  if (!fs::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = kData + "/aruco_single/video.avi";
   auto source = OpenFrameSource(path, {});
   const auto frames = ReadAll(*source);
   EXPECT_EQ(frames.size(), 145u);

@@ -1,4 +1,4 @@
-// Plugins on real photos with reference detections (../shared/data, see its README).
+// Plugins on real photos with reference detections (data/, see its README).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -16,7 +16,7 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
-const std::string kShared = MONOTAG_SHARED_DATA_DIR;
+const std::string kData = MONOTAG_DATA_DIR;
 
 Image ReadGray(const std::string& path) {
   auto source = OpenFrameSource(path, {});
@@ -49,8 +49,7 @@ std::vector<std::array<Eigen::Vector2d, 4>> ReadAprilTagReference(const std::str
 }
 
 TEST(AprilTagPlugin, ReproducesReferenceDetectionsOnRealPhotos) {
-  const std::string dir = kShared + "/apriltag_photos";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  const std::string dir = kData + "/apriltag_photos";
   auto detector = CreateMarkerDetector(
       "apriltag", {{"family", "tag36h11"}, {"quad_decimate", 1.0}, {"refine_edges", false}, {"edge_fit", false},
                    {"max_hamming", 2}});
@@ -119,8 +118,7 @@ const MarkerDetection* FindId(const std::vector<MarkerDetection>& detections, in
 // The reference comes from the ArUco library's contour-based corners. With the same method
 // (OpenCV's contour refinement) the plugin must reproduce them: that proves the wrapper.
 TEST(ArucoPlugin, ContourModeReproducesTheArucoLibraryCorners) {
-  const std::string dir = kShared + "/aruco_single";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  const std::string dir = kData + "/aruco_single";
   const std::vector<ExpectedMarker> expected = ReadExpected(dir + "/expected.yml");
   ASSERT_EQ(expected.size(), 6u);
   auto detector = CreateMarkerDetector("aruco", {{"dictionary", "DICT_ARUCO_ORIGINAL"}, {"corner_refinement", "contour"}});
@@ -140,8 +138,7 @@ TEST(ArucoPlugin, ContourModeReproducesTheArucoLibraryCorners) {
 class ArucoModes : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ArucoModes, EdgeFitRefinementIsConsistentWithTheReferencePoses) {
-  const std::string dir = kShared + "/aruco_single";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  const std::string dir = kData + "/aruco_single";
   const std::vector<ExpectedMarker> expected = ReadExpected(dir + "/expected.yml");
   const Camera camera = ReadCalibration(dir + "/intrinsics.yml");
   auto detector = CreateMarkerDetector("aruco", {{"dictionary", "DICT_ARUCO_ORIGINAL"}, {"mode", GetParam()}});

@@ -45,7 +45,7 @@ TEST(Scenarios, UnknownKeysAndBadValuesAreNamed) {
   EXPECT_THROW(SceneFromJson(json), ConfigError);
 }
 
-// Head-like motion (DESIGN.md §7): no built-in path spins faster than a head turns.
+// Head-like motion (docs/synthetic.md): no built-in path spins faster than a head turns.
 TEST(Scenarios, CamerasTurnAtMostAtAHumanHeadRate) {
   for (const std::string& name : ScenarioNames()) {
     const Scene scene = MakeScenario(name, 1);

@@ -216,7 +216,7 @@ TEST(IntervalClosure, AScaleBeyondCorrectionIsContradictedNotApplied) {
   EXPECT_EQ(AnchorsAwaitingClosure(walk.map), std::set<int>({5, 6}));
 }
 
-// The commit gates of DESIGN.md §5 on measured backgrounds: each refuses on its own.
+// The commit gates of docs/method.md on measured backgrounds: each refuses on its own.
 TEST(IntervalClosure, CommitGatesRefuseWhatTheCorrectionBreaks) {
   const MetricOptions options;
   BackgroundFit before;

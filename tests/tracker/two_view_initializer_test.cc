@@ -83,10 +83,9 @@ TEST(TwoViewInitializer, RefusesWithoutParallax) {
   std::printf("stationary: %s, rotation only: %s\n", stationary.reason.c_str(), rotating.reason.c_str());
 }
 
-// The start of EuRoC V1_01: the camera moves < 4 mm in 4.75 s. No parallax, no pose.
+// The start of EuRoC V1_01 (every 5th frame): the camera moves < 4 mm in 4.5 s. No parallax, no pose.
 TEST(TwoViewInitializer, RefusesOnTheStationaryEurocStart) {
-  const std::string path = std::string(MONOTAG_SHARED_DATA_DIR) + "/euroc_v101_micro";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = std::string(MONOTAG_DATA_DIR) + "/euroc_v101_micro";
   Recording recording = OpenRecording(path, {});
   std::vector<Image> frames;
   RecordingFrame frame;
@@ -94,7 +93,7 @@ TEST(TwoViewInitializer, RefusesOnTheStationaryEurocStart) {
   const OrbExtractor extractor;
   const OrbFeatures first = extractor.Extract(frames.front(), nullptr, &*recording.camera);
   int refused = 0, tried = 0;
-  for (size_t k = 10; k < frames.size(); k += 20) {
+  for (size_t k = 2; k < frames.size(); k += 4) {  // 0.5 s to 4.5 s after the first
     const OrbFeatures later = extractor.Extract(frames[k], nullptr, &*recording.camera);
     const auto matches = MatchBruteForce(first.descriptors, later.descriptors);
     std::vector<Eigen::Vector2d> a, b;

@@ -1,5 +1,5 @@
 #pragma once
-// One record per input frame (frames.jsonl, schema monotag.frame/1, DESIGN.md §4, §8).
+// One record per input frame (frames.jsonl, schema monotag.frame/1, docs/outputs.md).
 
 #include <nlohmann/json.hpp>
 #include <string>

@@ -9,6 +9,7 @@
 #include "monotag/backend/solver_logging.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/logging.h"
+#include "monotag/core/version.h"
 #include "run_command.h"
 #include "synth_command.h"
 
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   monotag::QuietSolverLogging();
   CLI::App app{"MonoTag: metric camera and wrist trajectories from one monocular video"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("monotag ") + monotag::Version() + " (" + monotag::GitRevision() + ")");
   int verbosity = 1;
   app.add_option("-v,--verbosity", verbosity, "0 warnings, 1 info, 2 debug")->check(CLI::Range(0, 2));
   app.parse_complete_callback([&] { monotag::SetLogVerbosity(verbosity); });

@@ -54,7 +54,7 @@ class MarkerFrontEnd {
 nlohmann::json CornersWorldJson(const Rigid3d& world_from_marker, double side_m);
 
 // Anchor consistency of a published pose: how well it explains every admitted static
-// marker of its map in the frame, including those it did not use (DESIGN.md §4).
+// marker of its map in the frame, including those it did not use (docs/outputs.md).
 void SetAnchorConsistency(const Camera& camera, const std::vector<AdmittedMarker>& markers,
                           const std::map<int, std::pair<Rigid3d, double>>& world_from_marker_and_side,
                           CameraRecord* record);

@@ -82,7 +82,7 @@ TrackedRun Track(const RunArgs& args, const RunConfig& config, const MarkerSetup
   };
 
   // With two or more threads the front end runs up to kFramesAhead frames ahead of the
-  // tracker on its own thread (DESIGN.md §1: parallel front end, joined in frame order).
+  // tracker on its own thread (docs/architecture.md: parallel front end, joined in frame order).
   // A keyframe's bundle adjustment takes as long as the front end needs for 5-6 frames: a
   // queue of 4 stalled the front end then and left the tracker waiting afterwards (desk_loop
   // orb 5.9 -> 5.5 s with 16; 64 gave no more). The first frame is prepared here: it

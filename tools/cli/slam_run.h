@@ -1,7 +1,7 @@
 #pragma once
 // `monotag run` in the SLAM modes. Mode full (the default): marker-aided metric SLAM — the
 // marker front end feeds every frame's static-marker evidence and marker masks to the ORB
-// tracker, whose maps become metric through known-size anchors (DESIGN.md §4–§5). Mode orb:
+// tracker, whose maps become metric through known-size anchors (docs/outputs.md and docs/method.md). Mode orb:
 // the same tracker with markers ignored, arbitrary scale.
 
 #include "monotag/frontend/recording.h"

@@ -258,7 +258,7 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
   if (!SolvePoseGraph(&values, fixed, edges, graph, &held).usable) return refuse("graph_failed");
   std::map<KeyFrameId, Sim3d> after;
   for (const auto& [id, n] : nodes) after[id] = values[n];
-  // Apply, register B, then the joint bundle adjustment; the commit gates of DESIGN.md §5
+  // Apply, register B, then the joint bundle adjustment; the commit gates of docs/method.md
   // compare the background before and after, and anything short of them restores the map.
   const Map backup = *map;
   const BackgroundFit fit_before = MeasureBackground(camera, *map, first_b);

@@ -123,7 +123,7 @@ MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vect
     result.reason = "no_registered_anchor";
     return result;
   }
-  // One unresolved marker cannot pick its own branch (DESIGN.md §5).
+  // One unresolved marker cannot pick its own branch (docs/method.md).
   if (visible.size() == 1 && !resolved) {
     result.reason = "unresolved_alone";
     return result;
@@ -181,12 +181,12 @@ MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vect
   result.rms_px = rms;
   for (size_t i = 0; i < ids.size(); ++i)
     if (problem.marker_observations[i].weight >= 1.0) result.marker_ids.push_back(ids[i]);
-  // DESIGN.md §4: the pose is accepted at a corner RMS of its anchors within the limit, as in
+  // docs/outputs.md: the pose is accepted at a corner RMS of its anchors within the limit, as in
   // the marker-only reconstruction; a single anchor above it is reported by the frame's
   // anchor consistency (residual-warning), and one far above it already left the solve.
   result.ok = rms <= options.max_marker_rms_px;
   result.reason = result.ok ? "ok" : "marker_rms";
-  // Subset-switch veto (DESIGN.md §5): a pose that leaves >= 2 of >= 3 visible anchors
+  // Subset-switch veto (docs/method.md): a pose that leaves >= 2 of >= 3 visible anchors
   // unexplained and jumps away from the prediction is a different subset's story.
   const int unexplained = static_cast<int>(visible.size() - result.marker_ids.size());
   if (result.ok && predicted && visible.size() >= 3 && unexplained >= options.subset_veto_min_unexplained &&

@@ -1,7 +1,7 @@
 #pragma once
 // The map model: keyframes, map points, the covisibility graph and the spanning tree, and
 // the Atlas that holds several maps. Plain data with invariant-keeping mutators; the tracker
-// is the only module that calls the mutators (DESIGN.md §2). Ids are assigned by the map
+// is the only module that calls the mutators (docs/architecture.md). Ids are assigned by the map
 // that owns the object, never by global counters. Every frame's pose is stored relative to
 // a reference keyframe, so a correction of the keyframe reaches its frames exactly once.
 
@@ -53,7 +53,7 @@ struct KeyFrameMarker {
 };
 
 // A static marker of a map. Registered markers enter the factor graph; candidates wait for
-// their registration checks (DESIGN.md §5).
+// their registration checks (docs/method.md).
 struct MarkerLandmark {
   int id = -1;
   double side_m = 0.0;

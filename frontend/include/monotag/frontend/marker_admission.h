@@ -1,5 +1,5 @@
 #pragma once
-// Admission of a planar marker observation (DESIGN.md §5): quality gates, both
+// Admission of a planar marker observation (docs/method.md): quality gates, both
 // positive-depth IPPE pose hypotheses, the ambiguity rule, and the pose covariance.
 // Every decision carries a reason string that ends up in frames.jsonl.
 

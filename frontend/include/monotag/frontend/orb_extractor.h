@@ -1,5 +1,5 @@
 #pragma once
-// ORB features (DESIGN.md §5): an 8-level pyramid (scale 1.2), FAST per grid cell with a
+// ORB features (docs/method.md): an 8-level pyramid (scale 1.2), FAST per grid cell with a
 // threshold of 20 and a retry at 7, quadtree distribution to the per-level quota of 2000
 // keypoints in all, intensity-centroid orientation, and steered BRIEF descriptors of 256
 // bits over a pattern drawn once from a seeded Gaussian (BRIEF's G II sampling), steered in

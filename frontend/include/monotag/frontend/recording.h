@@ -4,7 +4,7 @@
 //   - a video file (anything the installed OpenCV/ffmpeg reads),
 //   - an image folder (sorted by name, optional timestamps.txt),
 //   - the EuRoC layout (mav0/cam0/data.csv, cam0/data.csv, or a folder with data.csv + data/),
-//   - a MonoTag recording folder (recording.json, DESIGN.md §8).
+//   - a MonoTag recording folder (recording.json, docs/recording_format.md).
 
 #include <cstdint>
 #include <memory>

@@ -1,5 +1,5 @@
 #pragma once
-// Interval metric consistency (DESIGN.md §5). An anchor B first seen apart from every
+// Interval metric consistency (docs/method.md). An anchor B first seen apart from every
 // registered anchor of a metric map was reached through a marker-free stretch, where the
 // visual scale may have drifted; registering B at once would bury that drift in the
 // marker factors. B is therefore held until its own views measure the map's scale around

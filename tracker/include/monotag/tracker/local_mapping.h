@@ -82,7 +82,7 @@ struct LocalBundleResult {
 };
 
 // Never moves the map's first keyframe (the gauge). In a metric map the registered markers
-// seen by the window enter with the marker-corner residual (DESIGN.md §5).
+// seen by the window enter with the marker-corner residual (docs/method.md).
 LocalBundleResult LocalBundleAdjustment(const Camera& camera, Map* map, KeyFrameId keyframe,
                                         const LocalBundleOptions& options = {});
 

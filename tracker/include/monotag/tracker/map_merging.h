@@ -44,7 +44,7 @@ struct AnchorMergeOptions {
 };
 
 // A static anchor registered in both metric maps and seen well enough in the current one
-// (DESIGN.md §5: ≥ 3 frames over ≥ 0.1 s with marker RMS ≤ 3 px): its id, or -1.
+// (docs/method.md: ≥ 3 frames over ≥ 0.1 s with marker RMS ≤ 3 px): its id, or -1.
 int CommonAnchorForMerge(const Camera& camera, const Map& current, const Map& other,
                          const AnchorMergeOptions& options);
 

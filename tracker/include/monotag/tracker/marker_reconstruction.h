@@ -35,7 +35,7 @@ struct MarkerReconstructionOptions {
   double pair_agreement_m = 0.01;
   double inlier_rms_px = 3.0;      // a marker agrees with a camera pose within this RMS
   double max_frame_rms_px = 2.5;   // a published pose explains its markers this well
-  // Subset-switch veto (DESIGN.md §5): a pose that jumps more than this from the previous
+  // Subset-switch veto (docs/method.md): a pose that jumps more than this from the previous
   // frame's pose while leaving subset_veto_min_unexplained of >= 3 visible admitted markers
   // of its map unexplained is a different subset's story, not motion.
   double subset_veto_jump_m = 0.05;

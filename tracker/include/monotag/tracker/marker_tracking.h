@@ -1,5 +1,5 @@
 #pragma once
-// Static markers in the visual map (metric SLAM, DESIGN.md §4–§5): camera poses from the
+// Static markers in the visual map (metric SLAM, docs/outputs.md and docs/method.md): camera poses from the
 // registered anchors of a map, joint ORB + marker pose refinement, registration of new
 // anchors on a metric trajectory, and metricisation of an arbitrary-scale map. The
 // functions that change a map are called by the tracker only.
@@ -15,7 +15,7 @@
 
 namespace monotag {
 
-// Every rule a named field with the default of DESIGN.md §5.
+// Every rule a named field with the default of docs/method.md.
 struct MetricOptions {
   bool enabled = true;               // false: static markers are ignored (ORB only)
   double seed_max_rms_px = 1.0;      // a strong anchor observation may seed a metric map
@@ -120,7 +120,7 @@ JointPoseResult RefinePoseWithMarkers(const Camera& camera, const Map& map, cons
 std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOptions& options,
                                  std::vector<std::string>* details);
 
-// Metricisation of an arbitrary-scale map (scale proposal of DESIGN.md §5): the similarity
+// Metricisation of an arbitrary-scale map (scale proposal of docs/method.md): the similarity
 // that takes keyframe centres onto the marker-estimated centres of the best-observed
 // anchor, committed atomically or not at all.
 struct MetricisationResult {

@@ -144,7 +144,7 @@ class MonocularTracker {
   bool TryMarkerStart(const PendingFrame& current, TrackedFrame* record);
   void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
   void Track(const PendingFrame& current, TrackedFrame* record);
-  // The transition-map rule (DESIGN.md §5): true when the current arbitrary-scale map has
+  // The transition-map rule (docs/method.md): true when the current arbitrary-scale map has
   // had strong anchor evidence for transition_map_after_s without becoming metric.
   bool TransitionDue(const Map& map, const PendingFrame& current);
   // In a metric map: the registered anchors give the pose where ORB tracking failed (and
@@ -171,7 +171,7 @@ class MonocularTracker {
   // tracking goes on in the survivor.
   void TryMapMerge(KeyFrameId keyframe, const PendingFrame& current);
   // A metric map and another metric map share a well-seen registered anchor: they merge
-  // rigidly through it (DESIGN.md §5 merge rule).
+  // rigidly through it (docs/method.md merge rule).
   void TryAnchorMerge(KeyFrameId keyframe, const PendingFrame& current);
   // After either merge: global BA, place index, frame records and tracking state follow the
   // survivor; the map_merge event.

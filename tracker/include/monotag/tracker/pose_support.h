@@ -1,5 +1,5 @@
 #pragma once
-// The support of a published pose (DESIGN.md §4: `inliers`, `rms_px`, `confidence`),
+// The support of a published pose (docs/outputs.md: `inliers`, `rms_px`, `confidence`),
 // measured on the observations that carry it: ORB inlier matches at their octave's sigma
 // and anchor corners at one pixel.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Monocular initialisation from two views (DESIGN.md §5): essential-matrix and homography
+// Monocular initialisation from two views (docs/method.md): essential-matrix and homography
 // hypotheses by RANSAC on undistorted bearings (so every camera model works), model
 // selection by inlier support, pose recovery, triangulation with positive-depth, parallax
 // and reprojection checks. It refuses — with a reason — when the geometry is

@@ -1,5 +1,5 @@
 #pragma once
-// Writes a rendered scene as a recording folder (DESIGN.md §8) with its ground truth.
+// Writes a rendered scene as a recording folder (docs/recording_format.md) with its ground truth.
 // The folder is built as `OUT.partial` and moved into place when complete, so an
 // interrupted run never leaves a half recording under the final name.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Built-in scenarios (DESIGN.md §7): desk_loop, two_stations (+ _low_parallax), wrist_static, wrist_dynamic,
+// Built-in scenarios (docs/synthetic.md): desk_loop, two_stations (+ _low_parallax), wrist_static, wrist_dynamic,
 // low_texture, no_markers, and the helper scenes used by tests and benchmarks.
 
 #include <string>

@@ -1,4 +1,5 @@
-# eval: trajectory evaluation shared by `monotag eval`, the benchmarks and the tests.
+# eval: trajectory evaluation (alignment, ATE, RPE, coverage) shared by `monotag eval`,
+# the benchmarks and the tests.
 add_library(monotag_eval
   src/estimate.cc
   src/evaluate.cc

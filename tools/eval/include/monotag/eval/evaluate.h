@@ -1,5 +1,5 @@
 #pragma once
-// Trajectory evaluation (DESIGN.md §6): per-map alignment to the reference (SE(3) for
+// Trajectory evaluation (docs/evaluation.md): per-map alignment to the reference (SE(3) for
 // metric maps, Sim(3) "shape" for arbitrary-scale ones), ATE, 1 s RPE over uninterrupted
 // valid intervals, coverage over all input frames, and a primary map chosen by sample count.
 
