@@ -2,8 +2,8 @@ cmake_minimum_required(VERSION 3.20)
 project(MonoTag VERSION 0.1.0 LANGUAGES CXX)
 
 # Module layering (a DAG; each folder is one target, see docs/architecture.md):
-#   core -> frontend -> (plugins, backend) -> tracker -> calib -> tools
-#   core -> tools/eval
+#   core -> frontend -> (plugins, backend) -> tracker -> tools/output -> tools/run -> tools/cli
+#   core -> tools/eval, tools/synth (the renderer: core, frontend)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -38,6 +38,8 @@ add_subdirectory(plugins)
 add_subdirectory(backend)
 add_subdirectory(tracker)
 add_subdirectory(tools/eval)
+add_subdirectory(tools/output)
+add_subdirectory(tools/run)
 add_subdirectory(tools/synth)
 add_subdirectory(tools/cli)
 

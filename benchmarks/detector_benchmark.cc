@@ -4,12 +4,12 @@
 // Prints a markdown table for benchmarks/RESULTS.md.
 
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
 
+#include "monotag/core/stopwatch.h"
 #include "monotag/frontend/marker_admission.h"
 #include "monotag/plugins/detector_registry.h"
 #include "monotag/synth/renderer.h"
@@ -17,7 +17,6 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 
 struct Setting {
   std::string label;
@@ -87,16 +86,15 @@ int main(int argc, char** argv) {
       squared_error = 0.0;
       detect_s = admit_s = 0.0;
       for (size_t i = 0; i < images.size(); ++i) {
-        const auto t0 = Clock::now();
+        monotag::Stopwatch watch;
         const auto detections = detector->Detect(images[i]);
-        const auto t1 = Clock::now();
+        detect_s += watch.Seconds();
+        watch = monotag::Stopwatch();
         for (const auto& d : detections) {
           const auto admitted = monotag::AdmitMarker(d, 0.048, camera, images[i], {});
           (void)admitted;
         }
-        const auto t2 = Clock::now();
-        detect_s += std::chrono::duration<double>(t1 - t0).count();
-        admit_s += std::chrono::duration<double>(t2 - t1).count();
+        admit_s += watch.Seconds();
         for (const auto& d : detections) {
           if (visible[i].count(d.id)) {
             ++found;

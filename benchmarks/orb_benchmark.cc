@@ -2,19 +2,18 @@
 // frame and spatial spread, on frames of a named synthetic recording or scenario.
 // Usage: orb_benchmark [--scenario desk_loop] [--frames 30] [--resolution 640x480]
 
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <opencv2/features2d.hpp>
 #include <set>
 
+#include "monotag/core/stopwatch.h"
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 
 // Share of 32x32 cells holding at least one keypoint, and of cells holding more than 3x the
 // mean count (clumping).
@@ -56,16 +55,15 @@ int main(int argc, char** argv) {
     ours_s = opencv_s = ours_filled = opencv_filled = ours_crowded = opencv_crowded = 0;
     ours_count = opencv_count = 0;
     for (const auto& image : images) {
-      auto t0 = Clock::now();
+      monotag::Stopwatch watch;
       const monotag::OrbFeatures features = ours.Extract(image);
-      auto t1 = Clock::now();
+      ours_s += watch.Seconds();
+      watch = monotag::Stopwatch();
       const cv::Mat mat(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.pixels.data()));
       std::vector<cv::KeyPoint> keypoints;
       cv::Mat descriptors;
       opencv->detectAndCompute(mat, cv::noArray(), keypoints, descriptors);
-      auto t2 = Clock::now();
-      ours_s += std::chrono::duration<double>(t1 - t0).count();
-      opencv_s += std::chrono::duration<double>(t2 - t1).count();
+      opencv_s += watch.Seconds();
       std::vector<Eigen::Vector2d> a, b;
       for (const auto& k : features.keypoints) a.push_back(k.pixel);
       for (const auto& k : keypoints) b.emplace_back(k.pt.x, k.pt.y);

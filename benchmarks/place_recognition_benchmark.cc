@@ -6,11 +6,11 @@
 // Usage: place_recognition_benchmark [--scenario room_loop] [--step 8] [--gap-s 3]
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <string>
 
+#include "monotag/core/stopwatch.h"
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
@@ -18,8 +18,6 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point since) { return std::chrono::duration<double, std::milli>(Clock::now() - since).count(); }
 
 bool SamePlace(const monotag::Rigid3d& a, const monotag::Rigid3d& b) {
   const Eigen::Vector3d za = a.rotation * Eigen::Vector3d::UnitZ(), zb = b.rotation * Eigen::Vector3d::UnitZ();
@@ -49,16 +47,16 @@ int main(int argc, char** argv) {
     poses.push_back(renderer.Truth(f).world_from_camera);
   }
   monotag::KeyFrameIndex index;
-  const auto add_start = Clock::now();
+  const monotag::Stopwatch add_watch;
   for (size_t k = 0; k < frames.size(); ++k) index.Add(monotag::KeyFrameId(static_cast<int>(k)), descriptors[k]);
-  const double add_ms = Ms(add_start) / frames.size();
+  const double add_ms = 1000 * add_watch.Seconds() / frames.size();
   const int gap = static_cast<int>(gap_s * scene.fps / step);
   int revisits = 0, recall1 = 0, recall3 = 0;
   double query_ms = 0.0;
   for (size_t q = 0; q < frames.size(); ++q) {
-    const auto start = Clock::now();
+    const monotag::Stopwatch watch;
     const auto scores = index.Scores(descriptors[q]);
-    query_ms += Ms(start);
+    query_ms += 1000 * watch.Seconds();
     std::vector<std::pair<double, int>> ranked;
     bool revisit = false;
     for (size_t k = 0; k < frames.size(); ++k) {

@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev
   libgoogle-perftools-dev
+  python3 python3-jsonschema
 )
 
 missing=()

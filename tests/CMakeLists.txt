@@ -8,6 +8,8 @@ function(monotag_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE monotag_test_main ${ARG_LIBS} monotag_warnings)
+  # Tests may reach a module's private headers (its src/), nothing else may.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tracker/src ${PROJECT_SOURCE_DIR}/backend/src)
   target_compile_definitions(${name} PRIVATE
     MONOTAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MONOTAG_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
@@ -46,7 +48,7 @@ monotag_add_test(backend_test
   LIBS monotag::backend Ceres::ceres)
 
 monotag_add_test(e2e_test
-  SOURCES e2e/marker_run_test.cc e2e/orb_run_test.cc e2e/full_run_test.cc
+  SOURCES e2e/marker_run_test.cc e2e/orb_run_test.cc e2e/full_run_test.cc e2e/cli_test.cc
   LIBS monotag::eval monotag::core)
 target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monotag>")
 add_dependencies(e2e_test monotag)
@@ -55,4 +57,16 @@ monotag_add_test(tracker_test
   SOURCES tracker/rigid_group_pose_test.cc tracker/two_view_initializer_test.cc tracker/frame_tracker_test.cc tracker/local_mapping_test.cc tracker/point_fusion_test.cc
     tracker/marker_tracking_test.cc tracker/map_merging_test.cc tracker/place_recognition_test.cc tracker/loop_consistency_test.cc
     tracker/marker_reconstruction_test.cc tracker/interval_closure_test.cc tracker/pose_support_test.cc
+    tracker/monocular_tracker_test.cc
   LIBS monotag::tracker monotag::plugins monotag::synth)
+
+# Every output file of every mode against docs/schemas (Debian's python3-jsonschema; the
+# system interpreter, not one a user put first on PATH).
+find_program(MONOTAG_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT MONOTAG_SYSTEM_PYTHON)
+  message(FATAL_ERROR "/usr/bin/python3 not found: scripts/setup.sh installs python3 and python3-jsonschema")
+endif()
+add_test(NAME output_schemas
+  COMMAND ${MONOTAG_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/schemas/validate_outputs.py
+          $<TARGET_FILE:monotag> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/output_schemas)
+set_tests_properties(output_schemas PROPERTIES TIMEOUT 600)

@@ -1,7 +1,7 @@
 #include "cost_factories.h"
 
-#include "monotag/backend/marker_corner_error.h"
-#include "monotag/backend/point_reprojection_cost.h"
+#include "marker_corner_error.h"
+#include "point_reprojection_cost.h"
 
 namespace monotag::internal {
 

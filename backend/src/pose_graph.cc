@@ -4,7 +4,7 @@
 
 #include <ceres/ceres.h>
 
-#include "monotag/backend/sim3_edge_error.h"
+#include "sim3_edge_error.h"
 #include "silent_solve.h"
 
 namespace monotag {

@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
 
 namespace monotag {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Smallest positive root (by scanning) of the derivative of an odd distortion polynomial
 // c0 x + c1 x^3 + c2 x^5 + ...: beyond it the mapping folds and cannot be inverted.

@@ -5,10 +5,11 @@
 #include <Eigen/Eigenvalues>
 #include <opencv2/calib3d.hpp>
 
+#include "monotag/core/angles.h"
+
 namespace monotag {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 std::array<Eigen::Vector3d, 4> CanonicalCorners(double side_m) {
   const double h = side_m / 2.0;
@@ -170,6 +171,58 @@ double MarkerReprojectionRms(const Camera& camera, const Rigid3d& camera_from_ma
   return std::sqrt(sum / 4.0);
 }
 
+namespace {
+
+// The marker's positive-depth pose hypotheses, best first, at most the two best minima.
+std::vector<MarkerPoseHypothesis> PoseHypotheses(const Camera& camera, const std::vector<cv::Point2d>& normalised,
+                                                 double side_m, const std::array<Eigen::Vector2d, 4>& c) {
+  std::vector<MarkerPoseHypothesis> hypotheses;
+  const auto object_corners = CanonicalCorners(side_m);
+  std::vector<cv::Point3d> object;
+  for (const auto& p : object_corners) object.emplace_back(p.x(), p.y(), p.z());
+  // Candidates: both IPPE solutions, plus SQPnP, because IPPE degrades near fronto-parallel
+  // views (it returned a 0.9 px fit and missed the exact one on an off-centre square). Each
+  // is refined in pixels; duplicates are merged. OpenCV's iterative solver, a fourth
+  // candidate once, changed none of 641 admissions over five scenarios and cost a fifth.
+  std::vector<cv::Mat> rvecs, tvecs;
+  try {
+    cv::solvePnPGeneric(object, normalised, cv::Matx33d::eye(), cv::noArray(), rvecs, tvecs, false,
+                        cv::SOLVEPNP_IPPE_SQUARE);
+    cv::Mat rvec, tvec;
+    if (cv::solvePnP(object, normalised, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_SQPNP)) {
+      rvecs.push_back(rvec);
+      tvecs.push_back(tvec);
+    }
+  } catch (const cv::Exception&) {
+    // Degenerate corners: whatever candidates were found stay.
+  }
+  for (size_t i = 0; i < rvecs.size(); ++i) {
+    cv::Matx33d r;
+    cv::Rodrigues(rvecs[i], r);
+    Eigen::Matrix3d rotation;
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 3; ++col) rotation(row, col) = r(row, col);
+    const Eigen::Vector3d translation(tvecs[i].at<double>(0), tvecs[i].at<double>(1), tvecs[i].at<double>(2));
+    MarkerPoseHypothesis h;
+    h.camera_from_marker = RefinePose(camera, Rigid3d(Eigen::Quaterniond(rotation), translation), side_m, c);
+    bool positive_depth = true;
+    for (const auto& p : object_corners) positive_depth &= (h.camera_from_marker * p).z() > 0.0;
+    if (!positive_depth) continue;
+    h.rms_px = MarkerReprojectionRms(camera, h.camera_from_marker, side_m, c);
+    const bool duplicate = std::any_of(hypotheses.begin(), hypotheses.end(), [&](const auto& other) {
+      return RotationAngleBetween(other.camera_from_marker.rotation, h.camera_from_marker.rotation) < 0.5 / kRadToDeg &&
+             (other.camera_from_marker.translation - h.camera_from_marker.translation).norm() < 1e-3;
+    });
+    if (!duplicate) hypotheses.push_back(h);
+  }
+  std::sort(hypotheses.begin(), hypotheses.end(),
+            [](const auto& a, const auto& b) { return a.rms_px < b.rms_px; });
+  if (hypotheses.size() > 2) hypotheses.resize(2);  // the two best local minima
+  return hypotheses;
+}
+
+}  // namespace
+
 AdmittedMarker AdmitMarker(const MarkerDetection& detection, double side_m, const Camera& camera, const Image& gray,
                            const AdmissionOptions& options) {
   AdmittedMarker result;
@@ -206,47 +259,7 @@ AdmittedMarker AdmitMarker(const MarkerDetection& detection, double side_m, cons
     }
     normalised.emplace_back(ray->x() / ray->z(), ray->y() / ray->z());
   }
-  const auto object_corners = CanonicalCorners(side_m);
-  std::vector<cv::Point3d> object;
-  for (const auto& p : object_corners) object.emplace_back(p.x(), p.y(), p.z());
-  // Candidates: both IPPE solutions, plus SQPnP, because IPPE degrades near fronto-parallel
-  // views (it returned a 0.9 px fit and missed the exact one on an off-centre square). Each
-  // is refined in pixels; duplicates are merged. OpenCV's iterative solver, a fourth
-  // candidate once, changed none of 641 admissions over five scenarios and cost a fifth.
-  std::vector<cv::Mat> rvecs, tvecs;
-  try {
-    cv::solvePnPGeneric(object, normalised, cv::Matx33d::eye(), cv::noArray(), rvecs, tvecs, false,
-                        cv::SOLVEPNP_IPPE_SQUARE);
-    cv::Mat rvec, tvec;
-    if (cv::solvePnP(object, normalised, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_SQPNP)) {
-      rvecs.push_back(rvec);
-      tvecs.push_back(tvec);
-    }
-  } catch (const cv::Exception&) {
-    // Degenerate corners: whatever candidates were found stay.
-  }
-  for (size_t i = 0; i < rvecs.size(); ++i) {
-    cv::Matx33d r;
-    cv::Rodrigues(rvecs[i], r);
-    Eigen::Matrix3d rotation;
-    for (int row = 0; row < 3; ++row)
-      for (int col = 0; col < 3; ++col) rotation(row, col) = r(row, col);
-    const Eigen::Vector3d translation(tvecs[i].at<double>(0), tvecs[i].at<double>(1), tvecs[i].at<double>(2));
-    MarkerPoseHypothesis h;
-    h.camera_from_marker = RefinePose(camera, Rigid3d(Eigen::Quaterniond(rotation), translation), side_m, c);
-    bool positive_depth = true;
-    for (const auto& p : object_corners) positive_depth &= (h.camera_from_marker * p).z() > 0.0;
-    if (!positive_depth) continue;
-    h.rms_px = MarkerReprojectionRms(camera, h.camera_from_marker, side_m, c);
-    const bool duplicate = std::any_of(result.hypotheses.begin(), result.hypotheses.end(), [&](const auto& other) {
-      return RotationAngleBetween(other.camera_from_marker.rotation, h.camera_from_marker.rotation) < 0.5 / kRadToDeg &&
-             (other.camera_from_marker.translation - h.camera_from_marker.translation).norm() < 1e-3;
-    });
-    if (!duplicate) result.hypotheses.push_back(h);
-  }
-  std::sort(result.hypotheses.begin(), result.hypotheses.end(),
-            [](const auto& a, const auto& b) { return a.rms_px < b.rms_px; });
-  if (result.hypotheses.size() > 2) result.hypotheses.resize(2);  // the two best local minima
+  result.hypotheses = PoseHypotheses(camera, normalised, side_m, c);
   if (result.hypotheses.empty()) {
     reject("no_pose");
     return result;

@@ -47,12 +47,6 @@ cv::Ptr<cv::aruco::Dictionary> DictionaryOrThrow(const std::string& name) {
 
 }  // namespace
 
-std::vector<std::string> MarkerDictionaryNames() {
-  std::vector<std::string> names;
-  for (const auto& entry : DictionaryTable()) names.push_back(entry.first);
-  return names;
-}
-
 std::optional<int> OpenCvDictionaryId(const std::string& name) {
   for (const auto& entry : DictionaryTable()) {
     if (entry.first == name) return entry.second;

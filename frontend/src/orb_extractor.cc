@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "image_convert.h"
+#include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
 
 namespace monotag {
@@ -86,6 +87,35 @@ float IntensityCentroidAngle(const cv::Mat& image, int cx, int cy, int r, const 
   return static_cast<float>(std::atan2(static_cast<double>(m01), static_cast<double>(m10)));
 }
 
+// Per-level quotas: a geometric series in 1/scale, the remainder on the last level.
+std::vector<int> LevelQuotas(const OrbOptions& o) {
+  const double factor = 1.0 / o.scale_factor;
+  std::vector<int> quota(o.num_levels);
+  double level_share = o.num_features * (1.0 - factor) / (1.0 - std::pow(factor, o.num_levels));
+  int assigned = 0;
+  for (int level = 0; level + 1 < o.num_levels; ++level) {
+    quota[level] = static_cast<int>(std::lround(level_share));
+    assigned += quota[level];
+    level_share *= factor;
+  }
+  quota[o.num_levels - 1] = std::max(0, o.num_features - assigned);
+  return quota;
+}
+
+// Each level from the previous one, until a level is too small for a cell inside the border.
+std::vector<cv::Mat> BuildPyramid(const Image& gray, const OrbOptions& o) {
+  std::vector<cv::Mat> pyramid = {MatView(gray)};
+  for (int level = 1; level < o.num_levels; ++level) {
+    const double scale = std::pow(o.scale_factor, level);
+    const cv::Size size(static_cast<int>(std::lround(gray.width / scale)), static_cast<int>(std::lround(gray.height / scale)));
+    if (size.width <= 2 * o.edge_threshold + o.cell_px || size.height <= 2 * o.edge_threshold + o.cell_px) break;
+    cv::Mat smaller;
+    cv::resize(pyramid.back(), smaller, size, 0, 0, cv::INTER_LINEAR);
+    pyramid.push_back(smaller);
+  }
+  return pyramid;
+}
+
 }  // namespace
 
 void OrbOptions::Validate() const {
@@ -122,7 +152,7 @@ OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
   }
   steered_.resize(kOrientationBins);
   for (int bin = 0; bin < kOrientationBins; ++bin) {
-    const double angle = 2.0 * 3.14159265358979323846 * bin / kOrientationBins;
+    const double angle = 2.0 * kPi * bin / kOrientationBins;
     const double c = std::cos(angle), s = std::sin(angle);
     for (int i = 0; i < 256; ++i) {
       const auto& p = pattern_[i];
@@ -143,30 +173,10 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
   const OrbOptions& o = options_;
   OrbFeatures features;
 
-  // Per-level quotas: a geometric series in 1/scale, the remainder on the last level.
-  const double factor = 1.0 / o.scale_factor;
-  std::vector<int> quota(o.num_levels);
-  double level_share = o.num_features * (1.0 - factor) / (1.0 - std::pow(factor, o.num_levels));
-  int assigned = 0;
-  for (int level = 0; level + 1 < o.num_levels; ++level) {
-    quota[level] = static_cast<int>(std::lround(level_share));
-    assigned += quota[level];
-    level_share *= factor;
-  }
-  quota[o.num_levels - 1] = std::max(0, o.num_features - assigned);
-
-  // The pyramid first (each level from the previous one), then the levels in parallel:
-  // each writes only its own slot, joined in level order, so the output is the same for
-  // any thread count.
-  std::vector<cv::Mat> pyramid = {MatView(gray)};
-  for (int level = 1; level < o.num_levels; ++level) {
-    const double scale = std::pow(o.scale_factor, level);
-    const cv::Size size(static_cast<int>(std::lround(gray.width / scale)), static_cast<int>(std::lround(gray.height / scale)));
-    if (size.width <= 2 * o.edge_threshold + o.cell_px || size.height <= 2 * o.edge_threshold + o.cell_px) break;
-    cv::Mat smaller;
-    cv::resize(pyramid.back(), smaller, size, 0, 0, cv::INTER_LINEAR);
-    pyramid.push_back(smaller);
-  }
+  const std::vector<int> quota = LevelQuotas(o);
+  // The pyramid first, then the levels in parallel: each writes only its own slot, joined
+  // in level order, so the output is the same for any thread count.
+  const std::vector<cv::Mat> pyramid = BuildPyramid(gray, o);
   std::vector<OrbFeatures> per_level(pyramid.size());
   auto extract_level = [&](int level) {
     const cv::Mat& level_image = pyramid[level];
@@ -239,7 +249,7 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
       keypoint.scale = static_cast<float>(scale);
       // Level pixel centres map to level-0 pixel centres through the pyramid's scaling.
       keypoint.pixel = Eigen::Vector2d((c.x + 0.5) * scale - 0.5, (c.y + 0.5) * scale - 0.5);
-      double turns = keypoint.angle_rad / (2.0 * 3.14159265358979323846);
+      double turns = keypoint.angle_rad / (2.0 * kPi);
       turns -= std::floor(turns);
       const int* pair = offsets[static_cast<int>(std::lround(turns * kOrientationBins)) % kOrientationBins].data();
       const uint8_t* centre = blurred.ptr<uint8_t>(cy) + cx;

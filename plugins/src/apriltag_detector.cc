@@ -17,7 +17,7 @@ extern "C" {
 #include <functional>
 
 #include "builtin_detectors.h"
-#include "monotag/core/json_fields.h"
+#include "monotag/core/option_list.h"
 #include "monotag/frontend/corner_refinement.h"
 
 namespace monotag {
@@ -61,34 +61,35 @@ struct AprilTagOptions {
   double min_decision_margin = 0.0;
   bool edge_fit = true;         // MonoTag's edge-line corner refinement after AprilTag's
 
-  nlohmann::json ToJson() const {
-    return {{"family", family},           {"quad_decimate", quad_decimate},
-            {"quad_sigma", quad_sigma},   {"threads", threads},
-            {"refine_edges", refine_edges}, {"decode_sharpening", decode_sharpening},
-            {"max_hamming", max_hamming}, {"min_decision_margin", min_decision_margin},
-            {"edge_fit", edge_fit}};
-  }
+  nlohmann::json ToJson() const { return OptionsToJson(*this); }
 
   static AprilTagOptions FromJson(const nlohmann::json& json) {
     AprilTagOptions o;
-    JsonFields f(json, "apriltag");
-    f.Get("family", &o.family);
-    f.Get("quad_decimate", &o.quad_decimate);
-    f.Get("quad_sigma", &o.quad_sigma);
-    f.Get("threads", &o.threads);
-    f.Get("refine_edges", &o.refine_edges);
-    f.Get("decode_sharpening", &o.decode_sharpening);
-    f.Get("max_hamming", &o.max_hamming);
-    f.Get("min_decision_margin", &o.min_decision_margin);
-    f.Get("edge_fit", &o.edge_fit);
-    f.Finish();
+    ReadOptions(json, "apriltag", &o);
+    std::string error;
+    if (!OptionsAreValid(o, "apriltag", &error)) throw ConfigError(error);
     FindFamily(o.family);
-    if (!(o.quad_decimate >= 1.0)) throw ConfigError("apriltag.quad_decimate must be >= 1");
-    if (o.threads < 1 || o.threads > 64) throw ConfigError("apriltag.threads must be in [1, 64]");
-    if (o.max_hamming < 0 || o.max_hamming > 3) throw ConfigError("apriltag.max_hamming must be in [0, 3]");
     return o;
   }
 };
+
+// Config section `apriltag`.
+template <typename V>
+void DeclareFields(V& v, AprilTagOptions& o) {
+  v.Field("family", o.family, AnyValue(), "",
+          "tag family (tag36h11, ...) or OpenCV name (set from markers.json unless given)");
+  v.Field("quad_decimate", o.quad_decimate, AtLeast(1), "",
+          "image decimation for the quad search (costs corner accuracy)");
+  v.Field("quad_sigma", o.quad_sigma, AtLeast(0), "px", "Gaussian blur before the quad search");
+  v.Field("threads", o.threads, Between(1, 64), "threads", "libapriltag's own worker threads");
+  v.Field("refine_edges", o.refine_edges, AnyValue(), "", "libapriltag's edge refinement");
+  v.Field("decode_sharpening", o.decode_sharpening, AtLeast(0), "", "sharpening of the decoded image");
+  v.Field("max_hamming", o.max_hamming, Between(0, 3), "bits",
+          "bit errors corrected (AprilTag's 2 admits more false ids)");
+  v.Field("min_decision_margin", o.min_decision_margin, AtLeast(0), "",
+          "detections with a lower decision margin are dropped");
+  v.Field("edge_fit", o.edge_fit, AnyValue(), "", "MonoTag's edge-line corner refinement after AprilTag's");
+}
 
 // AprilTag's p[] wraps counter-clockwise starting at the tag's (-1, 1) corner; canonical
 // corner k is AprilTag corner kAprilTagCorner[k] (established on renders of OpenCV's
@@ -156,6 +157,8 @@ class AprilTagDetector : public MarkerDetector {
 };
 
 }  // namespace
+
+std::vector<OptionInfo> AprilTagOptionList() { return ListOptions(AprilTagOptions(), "apriltag"); }
 
 std::unique_ptr<MarkerDetector> CreateAprilTagDetector(const nlohmann::json& config) {
   return std::make_unique<AprilTagDetector>(

@@ -5,7 +5,8 @@
 
 #include "builtin_detectors.h"
 #include "fast_square_detection.h"
-#include "monotag/core/json_fields.h"
+#include "monotag/core/errors.h"
+#include "monotag/core/option_list.h"
 #include "monotag/frontend/corner_refinement.h"
 #include "monotag/frontend/marker_dictionary.h"
 
@@ -32,43 +33,13 @@ struct ArucoOptions {
   int fast_threshold_window = 5;  // full-resolution pixels
   double fast_threshold_offset = 7;
 
-  nlohmann::json ToJson() const {
-    return {{"dictionary", dictionary},
-            {"corner_refinement", corner_refinement},
-            {"mode", mode},
-            {"perspective_remove_pixel_per_cell", perspective_remove_pixel_per_cell},
-            {"perspective_remove_ignored_margin_per_cell", perspective_remove_ignored_margin_per_cell},
-            {"adaptive_thresh_win_size_min", adaptive_thresh_win_size_min},
-            {"adaptive_thresh_win_size_max", adaptive_thresh_win_size_max},
-            {"adaptive_thresh_win_size_step", adaptive_thresh_win_size_step},
-            {"min_marker_perimeter_rate", min_marker_perimeter_rate},
-            {"error_correction_rate", error_correction_rate},
-            {"min_side_length_canonical_img", min_side_length_canonical_img},
-            {"min_marker_length_ratio_original_img", min_marker_length_ratio_original_img},
-            {"fast_segmentation_width", fast_segmentation_width},
-            {"fast_threshold_window", fast_threshold_window},
-            {"fast_threshold_offset", fast_threshold_offset}};
-  }
+  nlohmann::json ToJson() const { return OptionsToJson(*this); }
 
   static ArucoOptions FromJson(const nlohmann::json& json) {
     ArucoOptions o;
-    JsonFields f(json, "aruco");
-    f.Get("dictionary", &o.dictionary);
-    f.Get("corner_refinement", &o.corner_refinement);
-    f.Get("mode", &o.mode);
-    f.Get("perspective_remove_pixel_per_cell", &o.perspective_remove_pixel_per_cell);
-    f.Get("perspective_remove_ignored_margin_per_cell", &o.perspective_remove_ignored_margin_per_cell);
-    f.Get("adaptive_thresh_win_size_min", &o.adaptive_thresh_win_size_min);
-    f.Get("adaptive_thresh_win_size_max", &o.adaptive_thresh_win_size_max);
-    f.Get("adaptive_thresh_win_size_step", &o.adaptive_thresh_win_size_step);
-    f.Get("min_marker_perimeter_rate", &o.min_marker_perimeter_rate);
-    f.Get("error_correction_rate", &o.error_correction_rate);
-    f.Get("min_side_length_canonical_img", &o.min_side_length_canonical_img);
-    f.Get("min_marker_length_ratio_original_img", &o.min_marker_length_ratio_original_img);
-    f.Get("fast_segmentation_width", &o.fast_segmentation_width);
-    f.Get("fast_threshold_window", &o.fast_threshold_window);
-    f.Get("fast_threshold_offset", &o.fast_threshold_offset);
-    f.Finish();
+    ReadOptions(json, "aruco", &o);
+    std::string error;
+    if (!OptionsAreValid(o, "aruco", &error)) throw ConfigError(error);
     if (!OpenCvDictionaryId(o.dictionary)) MarkerDictionarySize(o.dictionary);  // throws, listing names
     static const char* kModes[] = {"none", "subpix", "contour", "apriltag", "edge_fit"};
     if (std::find(std::begin(kModes), std::end(kModes), o.corner_refinement) == std::end(kModes))
@@ -79,17 +50,46 @@ struct ArucoOptions {
     if (o.mode == "fast" && o.corner_refinement != "edge_fit" && o.corner_refinement != "none")
       throw ConfigError("aruco.corner_refinement: mode fast refines by edge_fit or not at all (none), not by '" +
                         o.corner_refinement + "'");
-    if (o.fast_segmentation_width < 64)
-      throw ConfigError("aruco.fast_segmentation_width must be >= 64 px");
-    if (o.fast_threshold_window < 3 || o.fast_threshold_window % 2 == 0)
-      throw ConfigError("aruco.fast_threshold_window must be an odd number >= 3");
-    if (o.adaptive_thresh_win_size_min < 3 || o.adaptive_thresh_win_size_max < o.adaptive_thresh_win_size_min)
-      throw ConfigError("aruco.adaptive_thresh_win_size_min/max: need 3 <= min <= max");
-    if (!(o.perspective_remove_pixel_per_cell >= 1))
-      throw ConfigError("aruco.perspective_remove_pixel_per_cell must be >= 1");
+    if (o.fast_threshold_window % 2 == 0)
+      throw ConfigError("aruco.fast_threshold_window must be odd, got " + std::to_string(o.fast_threshold_window));
+    if (o.adaptive_thresh_win_size_max < o.adaptive_thresh_win_size_min)
+      throw ConfigError("aruco.adaptive_thresh_win_size_max must be >= adaptive_thresh_win_size_min");
     return o;
   }
 };
+
+// Config section `aruco`.
+template <typename V>
+void DeclareFields(V& v, ArucoOptions& o) {
+  v.Field("dictionary", o.dictionary, AnyValue(), "", "OpenCV dictionary name (set from markers.json unless given)");
+  v.Field("corner_refinement", o.corner_refinement, AnyValue(), "",
+          "edge_fit (edge-line fit), none, subpix, contour or apriltag");
+  v.Field("mode", o.mode, AnyValue(), "", "default, aruco3 (OpenCV's ArUco3) or fast (quads on a reduced image)");
+  v.Field("perspective_remove_pixel_per_cell", o.perspective_remove_pixel_per_cell, AtLeast(1), "px",
+          "pixels per cell when decoding (OpenCV's 4 misses 20-45 px markers)");
+  v.Field("perspective_remove_ignored_margin_per_cell", o.perspective_remove_ignored_margin_per_cell, Between(0, 0.5), "",
+          "cell margin ignored when decoding");
+  v.Field("adaptive_thresh_win_size_min", o.adaptive_thresh_win_size_min, AtLeast(3), "px",
+          "smallest adaptive-threshold window");
+  v.Field("adaptive_thresh_win_size_max", o.adaptive_thresh_win_size_max, AtLeast(3), "px",
+          "largest adaptive-threshold window");
+  v.Field("adaptive_thresh_win_size_step", o.adaptive_thresh_win_size_step, AtLeast(1), "px",
+          "adaptive-threshold window step");
+  v.Field("min_marker_perimeter_rate", o.min_marker_perimeter_rate, Positive(), "",
+          "smallest marker perimeter / image diagonal");
+  v.Field("error_correction_rate", o.error_correction_rate, Between(0, 1), "",
+          "share of the dictionary's correctable bits used");
+  v.Field("min_side_length_canonical_img", o.min_side_length_canonical_img, Positive(), "px",
+          "aruco3 mode: marker side on the reduced image, at least");
+  v.Field("min_marker_length_ratio_original_img", o.min_marker_length_ratio_original_img, Between(0, 1), "",
+          "aruco3 mode: marker side / image side, at least");
+  v.Field("fast_segmentation_width", o.fast_segmentation_width, AtLeast(64), "px",
+          "fast mode: width of the image quads are searched on");
+  v.Field("fast_threshold_window", o.fast_threshold_window, AtLeast(3), "px",
+          "fast mode: threshold window at full resolution (odd)");
+  v.Field("fast_threshold_offset", o.fast_threshold_offset, AnyValue(), "grey levels",
+          "fast mode: threshold offset below the local mean");
+}
 
 class ArucoDetector : public MarkerDetector {
  public:
@@ -163,6 +163,8 @@ class ArucoDetector : public MarkerDetector {
 };
 
 }  // namespace
+
+std::vector<OptionInfo> ArucoOptionList() { return ListOptions(ArucoOptions(), "aruco"); }
 
 std::unique_ptr<MarkerDetector> CreateArucoDetector(const nlohmann::json& config) {
   return std::make_unique<ArucoDetector>(ArucoOptions::FromJson(config.is_null() ? nlohmann::json::object() : config));

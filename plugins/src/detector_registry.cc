@@ -5,7 +5,11 @@
 
 namespace monotag {
 
-std::vector<std::string> BuiltInDetectorNames() { return {"aruco", "apriltag"}; }
+std::vector<OptionInfo> DetectorOptionList(const std::string& name) {
+  if (name == "aruco") return ArucoOptionList();
+  if (name == "apriltag") return AprilTagOptionList();
+  throw ConfigError("no option list for detector '" + name + "' (built-in detectors: aruco, apriltag)");
+}
 
 bool IsExternalPluginPath(const std::string& name_or_path) {
   return name_or_path.find('/') != std::string::npos ||

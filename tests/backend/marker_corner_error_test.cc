@@ -6,7 +6,7 @@
 #include <random>
 
 #include "monotag/backend/marker_bundle_adjustment.h"
-#include "monotag/backend/marker_corner_error.h"
+#include "marker_corner_error.h"
 #include "jacobian_check.h"
 
 namespace monotag {

@@ -6,8 +6,8 @@
 #include <random>
 
 #include "monotag/backend/point_bundle_adjustment.h"
-#include "monotag/backend/point_reprojection_cost.h"
-#include "monotag/backend/point_reprojection_error.h"
+#include "point_reprojection_cost.h"
+#include "point_reprojection_error.h"
 #include "jacobian_check.h"
 
 namespace monotag {

@@ -4,7 +4,7 @@
 
 #include "jacobian_check.h"
 #include "monotag/backend/pose_graph.h"
-#include "monotag/backend/sim3_edge_error.h"
+#include "sim3_edge_error.h"
 
 namespace monotag {
 namespace {

@@ -4,13 +4,13 @@
 #include <opencv2/calib3d.hpp>
 #include <random>
 
+#include "monotag/core/angles.h"
 #include "monotag/core/camera.h"
 #include "monotag/core/errors.h"
 
 namespace monotag {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // 1280x720 cameras whose horizontal field of view is 117 degrees.
 Camera WideCamera(CameraModelType model) {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <random>
 #include <unsupported/Eigen/MatrixFunctions>
 
@@ -107,6 +108,31 @@ TEST(Alignment, RecoversKnownSimilarityAndRigid) {
   ASSERT_TRUE(rigid.has_value());
   EXPECT_DOUBLE_EQ(rigid->scale(), 1.0);
   EXPECT_LT((rigid->translation - rigid_truth.translation).norm(), 1e-9);
+}
+
+// AlignUmeyama is the algorithm of Eigen::umeyama, kept for its refusals of degenerate input
+// (Eigen returns a transform for collinear points too): on noisy points both must agree.
+TEST(Alignment, AgreesWithEigenUmeyamaOnNoisyPoints) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  const Sim3d truth(0.6, RandomRotation(rng), RandomVector(rng, 2.0));
+  std::vector<Eigen::Vector3d> source, target;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> src(3, 40), dst(3, 40);
+  for (int i = 0; i < 40; ++i) {
+    source.push_back(RandomVector(rng, 1.0));
+    target.push_back(truth * source.back() + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    src.col(i) = source.back();
+    dst.col(i) = target.back();
+  }
+  for (const bool with_scale : {true, false}) {
+    const auto ours = AlignUmeyama(source, target, with_scale);
+    ASSERT_TRUE(ours.has_value());
+    const Eigen::Matrix4d eigen = Eigen::umeyama(src, dst, with_scale);
+    const double eigen_scale = eigen.block<3, 1>(0, 0).norm();
+    EXPECT_NEAR(ours->scale(), eigen_scale, 1e-9);
+    EXPECT_LT((ours->translation - eigen.block<3, 1>(0, 3)).norm(), 1e-9);
+    EXPECT_LT((ours->rotation.toRotationMatrix() - eigen.block<3, 3>(0, 0) / eigen_scale).norm(), 1e-9);
+  }
 }
 
 TEST(Alignment, RefusesDegenerateInput) {

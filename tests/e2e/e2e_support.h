@@ -1,6 +1,8 @@
 #pragma once
 // What the end-to-end tests share: running the `monotag` binary, temporary paths, JSON.
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -15,6 +17,20 @@ namespace monotag::e2e {
 inline int Monotag(const std::string& arguments) {
   const std::string command = std::string(MONOTAG_BINARY) + " -v 0 " + arguments + " > /dev/null 2>&1";
   const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// As Monotag(), keeping what it printed (stdout and stderr) in *output.
+inline int MonotagOutput(const std::string& arguments, std::string* output) {
+  // One file per process and call: ctest runs tests of this executable side by side.
+  static int calls = 0;
+  const std::filesystem::path log = std::filesystem::temp_directory_path() /
+                                    ("monotag_e2e_output_" + std::to_string(::getpid()) + "_" +
+                                     std::to_string(calls++) + ".txt");
+  const std::string command = std::string(MONOTAG_BINARY) + " -v 0 " + arguments + " > " + log.string() + " 2>&1";
+  const int status = std::system(command.c_str());
+  *output = ReadTextFile(log.string());
+  std::filesystem::remove(log);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 

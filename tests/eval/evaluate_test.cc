@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
@@ -12,7 +13,6 @@
 namespace monotag::eval {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // 8 poses per revolution on a 1 m circle at 10 Hz: alternate offsets cancel in alignment.
 Trajectory CircleReference(int n) {

@@ -1,6 +1,7 @@
 // Admission on exact renders: quality gates and the IPPE ambiguity rule.
 #include <gtest/gtest.h>
 
+#include "monotag/core/angles.h"
 #include "monotag/frontend/marker_admission.h"
 #include "monotag/plugins/detector_registry.h"
 #include "monotag/synth/renderer.h"
@@ -8,7 +9,6 @@
 namespace monotag {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // A textured wall and floor, one 48 mm marker, and a camera gliding past it.
 synth::Scene OneMarkerScene(const Rigid3d& world_from_marker, const Eigen::Vector3d& eye, const Eigen::Vector3d& sweep) {

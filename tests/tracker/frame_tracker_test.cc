@@ -1,14 +1,14 @@
 // Tracking a rendered frame against a map built from another frame with exact depth.
 #include <gtest/gtest.h>
 
+#include "monotag/core/angles.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
-#include "monotag/tracker/frame_tracker.h"
+#include "slam/frame_tracker.h"
 
 namespace monotag {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 struct Fixture {
   synth::Scene scene = synth::MakeScenario("no_markers", 2);

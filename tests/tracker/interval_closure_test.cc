@@ -3,11 +3,11 @@
 // except that the visual scale of the stretch shrinks to `drift` on the way, and stays so
 // around B. B's views (true, metric) must measure that scale, hold B back from registration
 // until they do, and correct the interval only when the discrepancy passes the gate.
-#include "monotag/tracker/interval_closure.h"
+#include "metric/interval_closure.h"
 
 #include <gtest/gtest.h>
 
-#include "monotag/tracker/anchor_views.h"
+#include "metric/anchor_views.h"
 
 namespace monotag {
 namespace {

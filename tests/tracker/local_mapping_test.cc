@@ -7,8 +7,8 @@
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
-#include "monotag/tracker/frame_tracker.h"
-#include "monotag/tracker/local_mapping.h"
+#include "slam/frame_tracker.h"
+#include "slam/local_mapping.h"
 
 namespace monotag {
 namespace {

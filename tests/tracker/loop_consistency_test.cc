@@ -2,7 +2,7 @@
 // keyframes reaches geometric verification.
 #include <gtest/gtest.h>
 
-#include "monotag/tracker/loop_consistency.h"
+#include "slam/loop_consistency.h"
 
 namespace monotag {
 namespace {

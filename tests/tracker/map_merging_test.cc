@@ -8,10 +8,10 @@
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
-#include "monotag/tracker/frame_tracker.h"
-#include "monotag/tracker/local_mapping.h"
-#include "monotag/tracker/loop_closing.h"
-#include "monotag/tracker/map_merging.h"
+#include "slam/frame_tracker.h"
+#include "slam/local_mapping.h"
+#include "slam/loop_closing.h"
+#include "slam/map_merging.h"
 
 namespace monotag {
 namespace {

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "monotag/tracker/marker_tracking.h"
+#include "metric/marker_tracking.h"
 
 namespace monotag {
 namespace {

@@ -10,9 +10,9 @@
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
-#include "monotag/tracker/frame_tracker.h"
-#include "monotag/tracker/local_mapping.h"
-#include "monotag/tracker/point_fusion.h"
+#include "slam/frame_tracker.h"
+#include "slam/local_mapping.h"
+#include "slam/point_fusion.h"
 
 namespace monotag {
 namespace {

@@ -1,7 +1,7 @@
 // The support of a published pose: residual RMS and confidence from ORB matches and anchors.
 #include <gtest/gtest.h>
 
-#include "monotag/tracker/pose_support.h"
+#include "slam/pose_support.h"
 
 namespace monotag {
 namespace {

@@ -2,15 +2,15 @@
 
 #include <algorithm>
 
+#include "monotag/core/angles.h"
 #include "monotag/plugins/detector_registry.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scenarios.h"
-#include "monotag/tracker/rigid_group_pose.h"
+#include "marker_only/rigid_group_pose.h"
 
 namespace monotag {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // A moving wrist constellation: joint PnP over its markers and known layout against the
 // renderer's camera_from_body.

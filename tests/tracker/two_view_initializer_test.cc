@@ -3,15 +3,15 @@
 #include <filesystem>
 #include <random>
 
+#include "monotag/core/angles.h"
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/frontend/orb_matcher.h"
 #include "monotag/frontend/recording.h"
-#include "monotag/tracker/two_view_initializer.h"
+#include "slam/two_view_initializer.h"
 
 namespace monotag {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 struct Views {
   std::vector<Eigen::Vector2d> first, second;

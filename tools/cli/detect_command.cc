@@ -15,8 +15,8 @@
 #include "monotag/frontend/marker_dictionary.h"
 #include "monotag/frontend/recording.h"
 #include "monotag/plugins/detector_registry.h"
-#include "output_guard.h"
-#include "progress.h"
+#include "monotag/core/output_guard.h"
+#include "monotag/run/progress.h"
 
 namespace monotag::cli {
 namespace {
@@ -33,9 +33,15 @@ struct DetectArgs {
   bool force = false;
 };
 
-// The detector's sub-config: its section of the effective config ("aruco", "apriltag",
-// or "plugin" for external ones), with --dictionary and --set applied.
-nlohmann::json DetectorConfig(const DetectArgs& args) {
+// The detector's sub-config (its section of the effective config: "aruco", "apriltag", or
+// "plugin" for external ones) and the admission options, the same sections as `monotag
+// run` reads, with --dictionary and --set applied.
+struct DetectConfig {
+  nlohmann::json detector;
+  AdmissionOptions admission;
+};
+
+DetectConfig ReadDetectConfig(const DetectArgs& args) {
   const std::string section = IsExternalPluginPath(args.detector) ? "plugin" : args.detector;
   nlohmann::json config = {{section, nlohmann::json::object()}};
   if (!args.dictionary.empty()) {
@@ -44,11 +50,18 @@ nlohmann::json DetectorConfig(const DetectArgs& args) {
     else throw ConfigError("--dictionary applies to the built-in detectors; set plugin.* for external ones");
   }
   ApplyOverrides(&config, args.sets);
+  DetectConfig result;
   for (const auto& item : config.items()) {
-    if (item.key() != section)
-      throw ConfigError("--set " + item.key() + ".*: the detector '" + args.detector + "' reads only '" + section + ".*'");
+    if (item.key() == "admission") {
+      ReadOptions(item.value(), "admission", &result.admission);
+      std::string error;
+      if (!OptionsAreValid(result.admission, "admission", &error)) throw ConfigError(error);
+    } else if (item.key() != section) {
+      throw ConfigError("--set " + item.key() + ".*: detect reads only '" + section + ".*' and 'admission.*'");
+    }
   }
-  return config[section];
+  result.detector = config[section];
+  return result;
 }
 
 void RunDetect(const DetectArgs& args) {
@@ -67,7 +80,9 @@ void RunDetect(const DetectArgs& args) {
   const std::string markers_dictionary =
       marker_config ? marker_config->dictionary : (!markers_path.empty() ? ReadMarkerConfig(markers_path).dictionary : "");
   if (effective.dictionary.empty() && !IsExternalPluginPath(args.detector)) effective.dictionary = markers_dictionary;
-  auto detector = CreateMarkerDetector(args.detector, DetectorConfig(effective));
+  DetectConfig config = ReadDetectConfig(effective);
+  auto detector = CreateMarkerDetector(args.detector, config.detector);
+  if (marker_config) config.admission.cells = MakeMarkerPattern(marker_config->dictionary, 0).cells;
   const int64_t count = recording.frames->frame_count();
   std::unique_ptr<AnnotationWriter> annotations;
   if (!args.annotate.empty()) annotations = std::make_unique<AnnotationWriter>(args.annotate, count == 1, 30.0);
@@ -93,9 +108,7 @@ void RunDetect(const DetectArgs& args) {
           entry["accepted"] = false;
           entry["reason"] = "undeclared_id";
         } else {
-          AdmissionOptions options;
-          options.cells = MakeMarkerPattern(marker_config->dictionary, 0).cells;
-          const AdmittedMarker m = AdmitMarker(d, *side, *camera, frame.image, options);
+          const AdmittedMarker m = AdmitMarker(d, *side, *camera, frame.image, config.admission);
           entry["accepted"] = m.accepted;
           entry["reason"] = m.reason;
           entry["ambiguity"] = MarkerAmbiguityName(m.ambiguity);
@@ -117,6 +130,7 @@ void RunDetect(const DetectArgs& args) {
                               {"detector", detector->name()},
                               {"dictionary", detector->dictionary()},
                               {"config", detector->config()},
+                              {"admission", OptionsToJson(config.admission)},
                               {"frames", frames}};
   if (!args.json.empty()) WriteFileAtomically(args.json, out.dump(1) + "\n");
   Log()->info("detect: {} detections in {} frames ({} '{}')", total_detections, frames.size(), detector->name(),

@@ -7,7 +7,7 @@
 #include "monotag/core/file_io.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/eval/evaluate.h"
-#include "output_guard.h"
+#include "monotag/core/output_guard.h"
 #include "trajectory_plot.h"
 
 namespace monotag::cli {

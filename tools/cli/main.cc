@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "config_command.h"
 #include "detect_command.h"
 #include "eval_command.h"
 #include "monotag/backend/solver_logging.h"
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   monotag::cli::AddDetectCommand(&app);
   monotag::cli::AddEvalCommand(&app);
   monotag::cli::AddRunCommand(&app);
+  monotag::cli::AddConfigCommand(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -2,30 +2,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "marker_run.h"
-#include "monotag/core/errors.h"
-#include "monotag/frontend/recording.h"
-#include "run_common.h"
-#include "run_config.h"
-#include "slam_run.h"
+#include "monotag/run/run_pipeline.h"
 
 namespace monotag::cli {
-namespace {
-
-void RunRun(const RunArgs& args) {
-  ParseFrameRange(args.frames);  // a bad range is refused before anything is written
-  RunConfig config = LoadRunConfig(args.config, args.sets, args.mode, args.detector, args.threads);
-  Recording recording = OpenRecording(args.input, {}, args.calib);
-  if (!recording.camera)
-    throw ConfigError("no camera calibration for '" + args.input + "': give --calib FILE (or a recording.json camera)");
-  if (config.mode == "markers") {
-    RunMarkerMode(args, std::move(config), std::move(recording));
-  } else {
-    RunSlamMode(args, std::move(config), std::move(recording));
-  }
-}
-
-}  // namespace
 
 void AddRunCommand(CLI::App* app) {
   auto args = std::make_shared<RunArgs>();
@@ -41,7 +20,7 @@ void AddRunCommand(CLI::App* app) {
   cmd->add_option("--threads", args->threads, "Worker threads")->check(CLI::Range(1, 64));
   cmd->add_option("--frames", args->frames, "Only input frames A <= index < B (A:B, A: or :B)");
   cmd->add_flag("--force", args->force, "Replace an existing output folder");
-  cmd->callback([args] { RunRun(*args); });
+  cmd->callback([args] { RunRecording(*args); });
 }
 
 }  // namespace monotag::cli

@@ -10,7 +10,7 @@
 #include "monotag/synth/recording_writer.h"
 #include "monotag/synth/scenarios.h"
 #include "monotag/synth/scene_json.h"
-#include "progress.h"
+#include "monotag/run/progress.h"
 
 namespace monotag::cli {
 namespace {

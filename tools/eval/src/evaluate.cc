@@ -7,12 +7,12 @@
 #include <nlohmann/json.hpp>
 
 #include "monotag/core/alignment.h"
+#include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
 
 namespace monotag::eval {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 struct Pair {
   const EstimatedPose* estimate;

@@ -4,12 +4,12 @@
 #include <cmath>
 #include <random>
 
+#include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
 
 namespace monotag::synth {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Index i of the segment [times[i], times[i+1]] holding t, and the local parameter in [0,1].
 std::pair<size_t, double> Locate(const std::vector<double>& times, double t) {

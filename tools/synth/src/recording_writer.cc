@@ -1,6 +1,5 @@
 #include "monotag/synth/recording_writer.h"
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -9,6 +8,7 @@
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
+#include "monotag/core/stopwatch.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/frontend/calibration_io.h"
 #include "monotag/synth/renderer.h"
@@ -33,7 +33,7 @@ std::string Dump(const json& j) { return j.dump(2) + "\n"; }
 WriteStats WriteSyntheticRecording(const Scene& scene, const std::string& out_path,
                                    const WriteOptions& options) {
   ValidateScene(scene);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch total;
   const Renderer renderer(scene, options.num_threads);
   StagedDirectory staged(out_path, options.force);
   const fs::path root(staged.path());
@@ -89,10 +89,11 @@ WriteStats WriteSyntheticRecording(const Scene& scene, const std::string& out_pa
   WriteStats stats;
   const std::vector<int> png_options = {cv::IMWRITE_PNG_COMPRESSION, 1};
   for (int frame = 0; frame < scene.frames; ++frame) {
-    const auto render_start = std::chrono::steady_clock::now();
-    const Image image = renderer.Render(frame);
-    stats.render_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
+    Image image;
+    {
+      ScopedTimer timer(&stats.render_seconds);
+      image = renderer.Render(frame);
+    }
     char name[32];
     std::snprintf(name, sizeof(name), "%06d.png", frame);
     const cv::Mat mat(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.pixels.data()));
@@ -114,7 +115,7 @@ WriteStats WriteSyntheticRecording(const Scene& scene, const std::string& out_pa
     WriteTumTrajectory((root / "gt" / (scene.constellations[c].name + ".tum")).string(), body_truth[c]);
   staged.Commit();
   stats.frames = scene.frames;
-  stats.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.total_seconds = total.Seconds();
   return stats;
 }
 

@@ -4,16 +4,16 @@
 #include <functional>
 #include <map>
 
+#include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
 #include "monotag/synth/motion.h"
 
 namespace monotag::synth {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 Eigen::Quaterniond Yaw(double deg) {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d::UnitZ()));
+  return Eigen::Quaterniond(Eigen::AngleAxisd(deg * kDegToRad, Eigen::Vector3d::UnitZ()));
 }
 
 TextureSpec Texture(uint32_t seed, const std::string& type = "blocks", double mean = 0.55) {

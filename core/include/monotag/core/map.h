@@ -47,6 +47,7 @@ struct KeyFrameMarker {
   double side_m = 0.0;
   std::array<Eigen::Vector2d, 4> corners_px;
   double weight = 1.0;  // 0.05 for assist-only evidence
+  bool accepted = true;  // false for assist-only evidence (a quality-rejected neighbour)
   bool resolved = false;  // the first hypothesis is the marker's pose
   std::vector<Rigid3d> camera_from_marker;  // positive-depth pose hypotheses, best first
   double rms_px = 0.0;

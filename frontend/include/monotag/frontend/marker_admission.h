@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "monotag/core/camera.h"
+#include "monotag/core/option_list.h"
 #include "monotag/core/image.h"
 #include "monotag/core/rigid3.h"
 #include "monotag/core/time.h"
@@ -38,6 +39,28 @@ struct AdmissionOptions {
   double corner_sigma_px = 0.5;     // for the covariance
   int cells = 6;                    // cells across a marker incl. border (contrast sampling)
 };
+
+// Config section `admission`: the quality gates and the IPPE ambiguity test.
+template <typename V>
+void DeclareFields(V& v, AdmissionOptions& o) {
+  v.Field("border_margin_px", o.border_margin_px, AtLeast(0), "px",
+          "corners closer to the image border are refused (border)");
+  v.Field("min_side_px", o.min_side_px, AtLeast(0), "px", "shortest marker side admitted (too_small)");
+  v.Field("min_area_px2", o.min_area_px2, AtLeast(0), "px^2", "smallest projected marker area admitted (too_small)");
+  v.Field("max_incidence_deg", o.max_incidence_deg, Between(0, 90), "deg",
+          "steepest view of the marker plane admitted (incidence)");
+  v.Field("min_contrast", o.min_contrast, Between(0, 255), "grey levels",
+          "quiet zone minus black border, at least (contrast)");
+  v.Field("max_corner_rms_px", o.max_corner_rms_px, Positive(), "px",
+          "corner RMS of the best pose hypothesis, at most (corner_rms)");
+  v.Field("ambiguity_angle_deg", o.ambiguity_angle_deg, AtLeast(0), "deg",
+          "IPPE branches differing by more are ambiguous ...");
+  v.Field("ambiguity_centre_m", o.ambiguity_centre_m, AtLeast(0), "m",
+          "... or whose camera centres differ by more ...");
+  v.Field("ambiguity_rms_px", o.ambiguity_rms_px, AtLeast(0), "px",
+          "... while their corner RMS differ by less: unresolved");
+  v.Field("corner_sigma_px", o.corner_sigma_px, Positive(), "px", "corner noise for the marker pose covariance");
+}
 
 struct AdmittedMarker {
   MarkerDetection detection;

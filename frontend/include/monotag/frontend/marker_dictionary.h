@@ -9,7 +9,6 @@
 
 namespace monotag {
 
-std::vector<std::string> MarkerDictionaryNames();
 // OpenCV's cv::aruco::PREDEFINED_DICTIONARY_NAME value, or nullopt for an unknown name.
 std::optional<int> OpenCvDictionaryId(const std::string& name);
 int MarkerDictionarySize(const std::string& name);  // number of ids; throws ConfigError

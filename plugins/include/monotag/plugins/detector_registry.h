@@ -8,11 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "monotag/core/option_list.h"
 #include "monotag/frontend/marker_detector.h"
 
 namespace monotag {
 
-std::vector<std::string> BuiltInDetectorNames();
+// The configuration keys of a built-in detector (its section), with defaults and meanings.
+std::vector<OptionInfo> DetectorOptionList(const std::string& name);
 
 // `config` is the detector's own sub-config (unknown keys are ConfigErrors). Throws
 // ConfigError for an unknown name or a plugin that cannot be loaded (missing file,

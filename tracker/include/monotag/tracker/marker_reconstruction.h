@@ -16,10 +16,12 @@
 
 #include "monotag/backend/marker_bundle_adjustment.h"
 #include "monotag/core/camera.h"
+#include "monotag/core/option_list.h"
 #include "monotag/core/rigid3.h"
 #include "monotag/core/time.h"
 #include "monotag/frontend/marker_admission.h"
 #include "monotag/frontend/marker_config.h"
+#include "monotag/tracker/map_events.h"
 
 namespace monotag {
 
@@ -43,6 +45,27 @@ struct MarkerReconstructionOptions {
   MarkerBundleOptions bundle;
 };
 
+// Config section `marker_map` (mode markers).
+template <typename V>
+void DeclareFields(V& v, MarkerReconstructionOptions& o) {
+  v.Field("min_pair_support", o.min_pair_support, AtLeast(1), "frames",
+          "agreeing co-visible frames that connect two markers");
+  v.Field("pair_agreement_deg", o.pair_agreement_deg, Positive(), "deg",
+          "marker-from-marker votes agree within this rotation ...");
+  v.Field("pair_agreement_m", o.pair_agreement_m, Positive(), "m", "... and this translation");
+  v.Field("inlier_rms_px", o.inlier_rms_px, Positive(), "px",
+          "a marker agrees with a camera pose within this corner RMS");
+  v.Field("max_frame_rms_px", o.max_frame_rms_px, Positive(), "px", "a published pose explains its markers this well");
+  v.Field("subset_veto_jump_m", o.subset_veto_jump_m, Positive(), "m",
+          "a pose jumping more than this from the previous one ...");
+  v.Field("subset_veto_min_unexplained", o.subset_veto_min_unexplained, AtLeast(1), "markers",
+          "... leaving this many of >= 3 visible markers unexplained is vetoed");
+  v.Field("ba_sigma_px", o.bundle.sigma_px, Positive(), "px", "corner noise of the layout bundle adjustment");
+  v.Field("ba_huber_px", o.bundle.huber_px, Positive(), "px", "robust loss threshold of the layout bundle adjustment");
+  v.Field("ba_max_iterations", o.bundle.max_iterations, AtLeast(0), "",
+          "solver iterations of the layout bundle adjustment");
+}
+
 struct ReconstructedMap {
   std::string map_id;
   int root_marker = -1;
@@ -61,18 +84,10 @@ struct FramePoseResult {
   std::string reason = "no_markers";  // why invalid, or "ok"
 };
 
-struct ReconstructionEvent {
-  std::string type;
-  int64_t frame = -1;
-  TimestampNs timestamp_ns = 0;
-  std::string map_id;
-  std::string detail;
-};
-
 struct MarkerReconstruction {
   std::vector<ReconstructedMap> maps;
   std::vector<FramePoseResult> frames;  // one per input FrameMarkers, same order
-  std::vector<ReconstructionEvent> events;
+  std::vector<MapEvent> events;
   MarkerBundleSummary bundle;
   int map_revision = 0;
 };

@@ -9,6 +9,7 @@
 // Atlas.
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,57 +17,19 @@
 #include "monotag/core/camera.h"
 #include "monotag/core/image.h"
 #include "monotag/core/map.h"
+#include "monotag/frontend/marker_admission.h"
 #include "monotag/frontend/orb_extractor.h"
-#include "monotag/tracker/frame_tracker.h"
-#include "monotag/tracker/local_mapping.h"
-#include "monotag/tracker/loop_closing.h"
-#include "monotag/tracker/map_merging.h"
-#include "monotag/tracker/marker_tracking.h"
-#include "monotag/tracker/point_fusion.h"
+#include "monotag/tracker/map_events.h"
+#include "monotag/tracker/place_recognition.h"
+#include "monotag/tracker/publication.h"
 #include "monotag/tracker/stage_timings.h"
-#include "monotag/tracker/two_view_initializer.h"
+#include "monotag/tracker/tracker_options.h"
 
 namespace monotag {
 
-struct MonocularTrackerOptions {
-  OrbOptions orb;
-  TwoViewOptions initialization;
-  FrameTrackingOptions tracking;
-  TriangulationOptions triangulation;
-  LocalBundleOptions local_bundle;
-  int min_initialization_matches = 100;
-  int max_initialization_gap = 40;  // frames between the initialisation reference and now
-  int keyframe_interval = 8;        // frames
-  double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
-  // Weak tracking (fewer inliers than this) takes a keyframe after `weak_keyframe_interval`
-  // frames: in a fast turn towards unmapped space the map must grow before the old points
-  // leave the view (ORB-SLAM's weak-tracking keyframe rule); not every frame, whose tiny
-  // baselines would triangulate badly.
-  int keyframe_min_inliers = 80;
-  int weak_keyframe_interval = 3;
-  int triangulation_neighbours = 6;
-  int max_lost_frames = 15;         // then the next initialisation starts a new map
-  bool cull_points = true;          // CullRecentMapPoints at every keyframe
-  PointCullingOptions point_culling;
-  // FuseNewPoints after every keyframe's triangulation. Off by default: it keeps a long
-  // ORB-only recording's map small and its tracking steadier, but the metric (full) runs
-  // measured less accurate with it (benchmarks/RESULTS.md, "Long recordings").
-  bool fuse_points = false;
-  PointFusionOptions point_fusion;
-  bool cull_keyframes = true;       // CullRedundantKeyFrames after every local BA
-  KeyFrameCullingOptions keyframe_culling;
-  bool merge_maps = true;           // a map seen again from another one merges into it
-  bool merge_by_place = true;       // false: only common anchors merge (metric maps)
-  double merge_max_anchor_disagreement_m = 0.05;  // between anchors registered in both
-  AnchorMergeOptions anchor_merge;
-  int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
-  int relocalization_places = 5;       // then the best place-recognition candidates
-  int min_relocalization_inliers = 30;
-  int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
-  PlaceRecognitionOptions place_recognition;
-  LoopOptions loop;
-  MetricOptions metric;
-};
+class LoopConsistency;
+struct FrameTrackingResult;
+struct MapMergeResult;
 
 // What the marker front end saw in a frame: static-marker evidence for the map, and every
 // detected quadrilateral (anchors, wrists, undeclared) to keep out of ORB extraction.
@@ -75,14 +38,11 @@ struct FrameMarkerInput {
   std::vector<std::array<Eigen::Vector2d, 4>> mask_regions;
 };
 
-struct TrackerEvent {
-  std::string type;  // initialization, new_map, keyframe, lost, relocalization, metricisation,
-                     // metricisation_rejected, anchor_registration, loop_rejected, loop_accepted
-  int64_t frame = -1;
-  TimestampNs timestamp_ns = 0;
-  int map = -1;
-  std::string detail;
-};
+// The input of one frame from the marker front end: its static markers after admission
+// (accepted ones as evidence at full weight, quality-rejected ones with a pose hypothesis
+// as assist-only evidence) and every detected quadrilateral.
+FrameMarkerInput MakeFrameMarkerInput(const std::vector<AdmittedMarker>& static_markers,
+                                      std::vector<std::array<Eigen::Vector2d, 4>> quads, const MetricOptions& options);
 
 struct TrackedFrame {
   int64_t frame = 0;
@@ -96,6 +56,7 @@ struct TrackedFrame {
   double marker_rms_px = 0.0;
   double rms_px = 0.0;      // support of the pose (pose_support.h): every observation carrying it
   double confidence = 0.0;
+  std::vector<AnchorSighting> anchors_in_view;  // accepted static markers of the frame
 };
 
 // A frame's image evidence, extracted before the tracker sees it: a pure function of the
@@ -104,18 +65,18 @@ struct PreparedFrame {
   int64_t frame = 0;
   TimestampNs timestamp_ns = 0;
   OrbFeatures features;
-  std::vector<KeyFrameMarker> anchors;  // static-marker evidence (metric runs)
+  std::vector<KeyFrameMarker> markers;  // static-marker evidence (metric runs)
   double extraction_s = 0.0;
 };
 
 class MonocularTracker {
  public:
   MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options);
-  // `markers`: null for a run without markers (ORB only).
-  void ProcessFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray, const FrameMarkerInput* markers = nullptr);
-  // The two halves of ProcessFrame. PrepareFrame reads no tracker state and may run on
+  ~MonocularTracker();
+  // A frame is processed in two halves. PrepareFrame reads no tracker state and may run on
   // another thread while the tracker processes the previous frame; frames must reach
-  // ProcessPrepared in order. The result is the same bytes either way.
+  // ProcessPrepared in order. The result is the same bytes either way. `markers`: null for
+  // a run without markers (ORB only).
   PreparedFrame PrepareFrame(int64_t frame, TimestampNs timestamp_ns, const Image& gray,
                              const FrameMarkerInput* markers = nullptr) const;
   void ProcessPrepared(PreparedFrame prepared);
@@ -126,65 +87,64 @@ class MonocularTracker {
 
   const Atlas& atlas() const { return atlas_; }
   const std::vector<TrackedFrame>& frames() const { return frames_; }
-  const std::vector<TrackerEvent>& events() const { return events_; }
+  const std::vector<MapEvent>& events() const { return events_; }
+  const Camera& camera() const { return camera_; }
+  const MonocularTrackerOptions& options() const { return options_; }
   const StageTimings& timings() const { return timings_; }
   // The frame's final camera_from_world through its reference keyframe, if tracked.
   std::optional<Rigid3d> CameraFromWorld(const TrackedFrame& frame) const;
 
  private:
-  struct PendingFrame {
-    int64_t frame;
-    TimestampNs timestamp_ns;
-    OrbFeatures features;
-    std::vector<KeyFrameMarker> markers;  // static-marker evidence
-  };
-  void TryInitialize(const PendingFrame& current, TrackedFrame* record);
+  // Every event goes through here (map_events.h lists the types); map -1: no map.
+  void Emit(EventType type, const PreparedFrame& at, int map_index, std::string detail);
+  void Emit(EventType type, int64_t frame, TimestampNs timestamp_ns, int map_index, std::string detail);
+  void TryInitialize(const PreparedFrame& current, TrackedFrame* record);
   // Starts tracking in an existing map through its registered anchors, or seeds a new metric
   // map from a strong anchor observation. True when the frame got a pose.
-  bool TryMarkerStart(const PendingFrame& current, TrackedFrame* record);
+  bool TryMarkerStart(const PreparedFrame& current, TrackedFrame* record);
   void StartTracking(int map_index, KeyFrameId keyframe, int tracked, const Rigid3d& pose);
-  void Track(const PendingFrame& current, TrackedFrame* record);
+  void Track(const PreparedFrame& current, TrackedFrame* record);
   // The transition-map rule (docs/method.md): true when the current arbitrary-scale map has
   // had strong anchor evidence for transition_map_after_s without becoming metric.
-  bool TransitionDue(const Map& map, const PendingFrame& current);
+  bool TransitionDue(const Map& map, const PreparedFrame& current);
   // In a metric map: the registered anchors give the pose where ORB tracking failed (and
   // may bring the ORB structure back), and refine it jointly where ORB tracking worked.
-  void TrackWithMarkers(const Map& map, const PendingFrame& current, const std::vector<MapPointId>& local_points,
+  void TrackWithMarkers(const Map& map, const PreparedFrame& current, const std::vector<MapPointId>& local_points,
                         bool seeded, const Rigid3d& predicted, FrameTrackingResult* tracked, std::string* source,
                         TrackedFrame* record);
-  void AddKeyFrame(Map* map, const PendingFrame& current, const FrameTrackingResult& tracked, bool triangulate);
+  void AddKeyFrame(Map* map, const PreparedFrame& current, const FrameTrackingResult& tracked, bool triangulate);
   // A marker-seeded map gets its first ORB structure from a two-view reconstruction between
   // its last keyframe and this frame (relative rotation and points from the images, which
   // marker poses alone give far less precisely), at the scale of the marker-measured
   // baseline. True when the keyframe was made.
-  bool SeedStructure(Map* map, const PendingFrame& current, const Rigid3d& camera_from_world);
+  bool SeedStructure(Map* map, const PreparedFrame& current, const Rigid3d& camera_from_world);
   // Metricisation attempts (arbitrary maps) and anchor registration (metric maps) after a keyframe.
-  void UpdateMetricState(Map* map, const PendingFrame& current);
+  void UpdateMetricState(Map* map, const PreparedFrame& current);
   // Place recognition and loop closure after a new keyframe (events loop_rejected,
   // loop_accepted); a closed loop is followed by a global bundle adjustment.
-  void TryLoopClosure(Map* map, KeyFrameId keyframe, const PendingFrame& current);
+  void TryLoopClosure(Map* map, KeyFrameId keyframe, const PreparedFrame& current);
   // A registered anchor seen again from a keyframe that shares no points with the keyframes
   // that saw it before: the anchors' pose of the keyframe is the loop constraint (events
   // marker_loop_accepted, marker_loop_rejected). True when a loop was closed.
-  bool TryMarkerLoopClosure(Map* map, KeyFrameId keyframe, const PendingFrame& current);
+  bool TryMarkerLoopClosure(Map* map, KeyFrameId keyframe, const PreparedFrame& current);
   // Another map seen again from the new keyframe: the two merge (map_merging.h) and
   // tracking goes on in the survivor.
-  void TryMapMerge(KeyFrameId keyframe, const PendingFrame& current);
+  void TryMapMerge(KeyFrameId keyframe, const PreparedFrame& current);
   // A metric map and another metric map share a well-seen registered anchor: they merge
   // rigidly through it (docs/method.md merge rule).
-  void TryAnchorMerge(KeyFrameId keyframe, const PendingFrame& current);
+  void TryAnchorMerge(KeyFrameId keyframe, const PreparedFrame& current);
   // After either merge: global BA, place index, frame records and tracking state follow the
   // survivor; the map_merge event.
   void AdoptMerge(int current_index, int other_index, const MapMergeResult& merge, const std::string& evidence,
-                  const PendingFrame& current);
+                  const PreparedFrame& current);
   // Refines an ORB pose jointly with the registered anchors it explains (source
   // marker+orb); false when most full-weight anchors in view contradict it.
-  bool RefineWithAnchors(const Map& map, const PendingFrame& current, FrameTrackingResult* tracked, std::string* source,
+  bool RefineWithAnchors(const Map& map, const PreparedFrame& current, FrameTrackingResult* tracked, std::string* source,
                          TrackedFrame* record) const;
-  KeyFrameId MakeKeyFrame(Map* map, const PendingFrame& frame, const Rigid3d& camera_from_world);
+  KeyFrameId MakeKeyFrame(Map* map, const PreparedFrame& frame, const Rigid3d& camera_from_world);
   // The record's rms_px and confidence from the ORB matches and the anchors (record's
   // marker_ids) that carry `camera_from_world`.
-  void SetSupport(const Map& map, const PendingFrame& frame, const std::vector<std::pair<int, MapPointId>>& matches,
+  void SetSupport(const Map& map, const PreparedFrame& frame, const std::vector<std::pair<int, MapPointId>>& matches,
                   const Rigid3d& camera_from_world, TrackedFrame* record) const;
   // The points of the reference keyframe and its most covisible ones; kept until the map's
   // structure or the reference keyframe changes (keyframes come every few frames).
@@ -194,22 +154,22 @@ class MonocularTracker {
   std::vector<MapPointId> LocalPointsAround(const Map& map, KeyFrameId centre) const;
   // After a loss: descriptor matching against recent keyframes, PnP RANSAC on bearings, then
   // tracking from that pose. Returns the tracking result (ok = relocalised).
-  FrameTrackingResult Relocalize(const Map& map, const PendingFrame& current, KeyFrameId* keyframe) const;
-  FrameTrackingResult RelocalizeAgainst(const Map& map, const PendingFrame& current, KeyFrameId keyframe) const;
+  FrameTrackingResult Relocalize(const Map& map, const PreparedFrame& current, KeyFrameId* keyframe) const;
+  FrameTrackingResult RelocalizeAgainst(const Map& map, const PreparedFrame& current, KeyFrameId keyframe) const;
 
   Camera camera_;
   MonocularTrackerOptions options_;
   OrbExtractor extractor_;
   Atlas atlas_;
   std::map<int, KeyFrameIndex> place_index_;  // per map
-  std::map<int, LoopConsistency> loop_consistency_;  // per map
+  std::map<int, std::unique_ptr<LoopConsistency>> loop_consistency_;  // per map
   std::vector<TrackedFrame> frames_;
-  std::vector<TrackerEvent> events_;
+  std::vector<MapEvent> events_;
   StageTimings timings_;
 
   bool tracking_ = false;
   int current_map_ = -1;
-  std::optional<PendingFrame> init_reference_;
+  std::optional<PreparedFrame> init_reference_;
   struct LocalPointsCache {
     MapId map;
     uint64_t structure_version = 0;

@@ -1,0 +1,103 @@
+// The command line's self-description: the version and revision, every configuration key
+// listed with its default, unit, range and meaning, bad values refused with the key, the
+// value and the allowed range, and an effective configuration that reads back as a profile.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "e2e_support.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+using e2e::Monotag;
+using e2e::MonotagOutput;
+using e2e::ReadJson;
+
+fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_cli_", name); }
+
+// A short recording of its own for each test (ctest runs them side by side).
+fs::path Recording() {
+  const fs::path path = Temp(std::string("rec_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  EXPECT_EQ(Monotag("synth --scenario desk_loop --frames 12 --out " + path.string() + " --force"), 0);
+  return path;
+}
+
+TEST(Cli, VersionNamesTheRevisionAndTheOutputsCarryIt) {
+  std::string printed;
+  ASSERT_EQ(MonotagOutput("--version", &printed), 0);
+  EXPECT_EQ(printed.rfind("monotag 0.1.0 (", 0), 0u) << printed;
+  const fs::path out = Temp("version_out");
+  ASSERT_EQ(Monotag("run " + Recording().string() + " --mode markers --out " + out.string() + " --force"), 0);
+  const nlohmann::json built_by = ReadJson(out / "summary.json")["built_by"];
+  EXPECT_EQ(built_by["version"], "0.1.0");
+  EXPECT_FALSE(built_by["revision"].get<std::string>().empty());
+  EXPECT_NE(printed.find(built_by["revision"].get<std::string>()), std::string::npos);
+  EXPECT_EQ(ReadJson(out / "effective_config.json")["built_by"], built_by);
+}
+
+TEST(Cli, ConfigListDescribesEveryKeyARunUses) {
+  std::string printed;
+  ASSERT_EQ(MonotagOutput("config --list --json", &printed), 0);
+  std::set<std::string> listed;
+  for (const nlohmann::json& row : nlohmann::json::parse(printed)) {
+    listed.insert(row["key"].get<std::string>());
+    EXPECT_FALSE(row["meaning"].get<std::string>().empty()) << row["key"];
+    EXPECT_TRUE(row.contains("default") && row.contains("unit") && row.contains("range")) << row["key"];
+  }
+  const fs::path out = Temp("list_out");
+  ASSERT_EQ(Monotag("run " + Recording().string() + " --mode markers --out " + out.string() + " --force"), 0);
+  int checked = 0;
+  const nlohmann::json effective = ReadJson(out / "effective_config.json");
+  for (const auto& entry : effective.items()) {
+    const std::string key = entry.key();
+    const nlohmann::json& value = entry.value();
+    if (key == "schema" || key == "built_by") continue;
+    if (!value.is_object()) {
+      EXPECT_TRUE(listed.count(key)) << key;
+      ++checked;
+      continue;
+    }
+    for (const auto& item : value.items()) {
+      EXPECT_TRUE(listed.count(key + "." + item.key())) << key << "." << item.key() << " is not listed";
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+  std::string table;
+  ASSERT_EQ(MonotagOutput("config --list", &table), 0);
+  EXPECT_NE(table.find("tracker.keyframe_inlier_ratio"), std::string::npos);
+}
+
+TEST(Cli, ABadValueNamesTheKeyTheValueAndTheRange) {
+  const fs::path out = Temp("bad_out");
+  fs::remove_all(out);
+  const fs::path rec = Recording();
+  std::string printed;
+  EXPECT_EQ(MonotagOutput("run " + rec.string() + " --out " + out.string() + " --set tracker.keyframe_inlier_ratio=1.5",
+                          &printed),
+            2);
+  EXPECT_NE(printed.find("tracker.keyframe_inlier_ratio must be in (0, 1], got 1.5"), std::string::npos) << printed;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(MonotagOutput("run " + rec.string() + " --out " + out.string() + " --set admission.min_contrast=300",
+                          &printed),
+            2);
+  EXPECT_NE(printed.find("admission.min_contrast must be in [0, 255], got 300"), std::string::npos) << printed;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, AnEffectiveConfigReadsBackAsAProfile) {
+  const fs::path first = Temp("profile_first"), second = Temp("profile_second");
+  const fs::path rec = Recording();
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --set metric.assist_weight=0.1 --out " + first.string() +
+                    " --force"),
+            0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --config " + (first / "effective_config.json").string() +
+                    " --out " + second.string() + " --force"),
+            0);
+  EXPECT_EQ(ReadJson(first / "effective_config.json"), ReadJson(second / "effective_config.json"));
+  EXPECT_EQ(ReadJson(second / "effective_config.json")["metric"]["assist_weight"], 0.1);
+}
+
+}  // namespace
+}  // namespace monotag

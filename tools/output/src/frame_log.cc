@@ -1,0 +1,75 @@
+#include "monotag/output/frame_log.h"
+
+#include <cmath>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/json_geometry.h"
+
+namespace monotag {
+namespace {
+
+// Fixed decimals keep files small and byte-stable.
+double Round(double value, double scale) { return std::round(value * scale) / scale; }
+
+nlohmann::json CameraJson(const CameraRecord& c) {
+  const AnchorConsistency& a = c.anchor_consistency;
+  return {{"valid", c.valid},
+          {"world_from_camera", c.valid ? PoseToJson(c.world_from_camera) : nlohmann::json()},
+          {"source", c.source},
+          {"metric_state", c.metric_state},
+          {"map_id", c.map_id.empty() ? nlohmann::json() : nlohmann::json(c.map_id)},
+          {"map_revision", c.map_revision},
+          {"recovered", nullptr},
+          {"metric_recovered_later", c.metric_recovered_later},
+          {"inliers", c.inliers},
+          {"rms_px", Round(c.rms_px, 1e4)},
+          {"confidence", Round(c.confidence, 1e4)},
+          {"anchor_consistency",
+           {{"status", a.status}, {"marker_ids", a.marker_ids}, {"max_rms_px", Round(a.max_rms_px, 1e4)}}},
+          {"reason", c.reason}};
+}
+
+}  // namespace
+
+void FrameLog::Add(int64_t frame, TimestampNs timestamp_ns, std::vector<MarkerRecord> markers) {
+  FrameRecord record;
+  record.frame = frame;
+  record.timestamp_ns = timestamp_ns;
+  record.markers = std::move(markers);
+  records_.push_back(std::move(record));
+}
+
+void FrameLog::AttachCameras(const std::vector<CameraRecord>& cameras) {
+  MONOTAG_CHECK(cameras.size() == records_.size(), "frame log: " + std::to_string(records_.size()) + " frames, " +
+                                                       std::to_string(cameras.size()) + " camera blocks");
+  for (size_t i = 0; i < records_.size(); ++i) {
+    MONOTAG_CHECK(cameras[i].frame == records_[i].frame, "frame log: camera block of frame " +
+                                                             std::to_string(cameras[i].frame) + " for frame " +
+                                                             std::to_string(records_[i].frame));
+    records_[i].camera = cameras[i];
+  }
+}
+
+nlohmann::json FrameRecordToJson(const FrameRecord& record) {
+  nlohmann::json markers = nlohmann::json::array();
+  for (const MarkerRecord& m : record.markers) {
+    const AdmittedMarker& a = m.admission;
+    nlohmann::json corners = nlohmann::json::array();
+    for (const auto& p : a.detection.corners_px) corners.push_back({Round(p.x(), 1e4), Round(p.y(), 1e4)});
+    markers.push_back({{"id", a.detection.id},
+                       {"role", m.role},
+                       {"corners_px", corners},
+                       {"accepted", a.accepted},
+                       {"reason", a.reason},
+                       {"ambiguity", MarkerAmbiguityName(a.ambiguity)},
+                       {"rms_px", Round(a.rms_px, 1e4)}});
+  }
+  return {{"schema", "monotag.frame/1"},
+          {"frame", record.frame},
+          {"timestamp_s", NsToSeconds(record.timestamp_ns)},
+          {"camera", CameraJson(record.camera)},
+          {"markers", markers},
+          {"wrists", nlohmann::json::object()}};
+}
+
+}  // namespace monotag

@@ -1,0 +1,101 @@
+#include "monotag/output/run_output.h"
+
+#include <filesystem>
+
+#include "monotag/backend/marker_bundle_adjustment.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/core/trajectory.h"
+#include "monotag/core/version.h"
+
+namespace monotag {
+namespace {
+
+std::string Dump(const nlohmann::json& json) { return json.dump(2) + "\n"; }
+
+// A marker's four corners in the world, [[x, y, z], ...], in the canonical corner order.
+nlohmann::json CornersWorldJson(const Rigid3d& world_from_marker, double side_m) {
+  nlohmann::json corners = nlohmann::json::array();
+  for (const Eigen::Vector3d& c : MarkerCornersInMarker(side_m)) {
+    const Eigen::Vector3d w = world_from_marker * c;
+    corners.push_back({w.x(), w.y(), w.z()});
+  }
+  return corners;
+}
+
+}  // namespace
+
+RunOutput::RunOutput(const std::string& out, bool force) : staged_(out, force) {}
+
+void RunOutput::WriteEffectiveConfig(const nlohmann::json& config) {
+  nlohmann::json json = config;
+  json["built_by"] = BuiltByJson();
+  WriteFileAtomically(path() + "/effective_config.json", Dump(json));
+}
+
+void RunOutput::WriteFrames(const FrameLog& log) {
+  std::string text;
+  for (const FrameRecord& record : log.records()) text += FrameRecordToJson(record).dump() + "\n";
+  WriteFileAtomically(path() + "/frames.jsonl", text);
+}
+
+void RunOutput::WriteTrajectories(const FrameLog& log, const std::vector<PublishedMap>& maps) {
+  std::filesystem::create_directories(path() + "/maps");
+  for (const PublishedMap& map : maps) {
+    if (!map.published) continue;
+    Trajectory trajectory;
+    for (const FrameRecord& r : log.records())
+      if (r.camera.valid && r.camera.map_id == map.map_id) trajectory.push_back({r.timestamp_ns, r.camera.world_from_camera});
+    WriteTumTrajectory(path() + "/maps/" + map.map_id + ".tum", trajectory);
+  }
+}
+
+void RunOutput::WriteMarkerMap(const std::vector<PublishedMap>& maps) {
+  WriteFileAtomically(path() + "/marker_map.json", Dump(MarkerMapJson(maps)));
+}
+
+void RunOutput::WriteEvents(const std::vector<MapEvent>& events) {
+  std::string text;
+  for (const MapEvent& e : events) text += EventToJson(e).dump() + "\n";
+  WriteFileAtomically(path() + "/events.jsonl", text);
+}
+
+void RunOutput::WriteSummary(const nlohmann::json& summary) {
+  WriteFileAtomically(path() + "/summary.json", Dump(summary));
+}
+
+nlohmann::json BuiltByJson() { return {{"version", Version()}, {"revision", GitRevision()}}; }
+
+nlohmann::json EventToJson(const MapEvent& e) {
+  const bool at_frame = e.frame >= 0;
+  return {{"schema", "monotag.event/1"},
+          {"type", EventTypeName(e.type)},
+          {"committed", true},
+          {"frame", at_frame ? nlohmann::json(e.frame) : nlohmann::json()},
+          {"timestamp_s", at_frame ? nlohmann::json(NsToSeconds(e.timestamp_ns)) : nlohmann::json()},
+          {"map_id", e.map_id.empty() ? nlohmann::json() : nlohmann::json(e.map_id)},
+          {"detail", e.detail}};
+}
+
+nlohmann::json MarkerMapJson(const std::vector<PublishedMap>& maps) {
+  nlohmann::json json = {{"schema", "monotag.marker_map/1"}, {"maps", nlohmann::json::array()}};
+  for (const PublishedMap& map : maps) {
+    nlohmann::json markers = nlohmann::json::array();
+    for (const PublishedMarker& m : map.markers) {
+      // A candidate's pose is not known yet: null.
+      markers.push_back({{"id", m.id},
+                         {"side_m", m.side_m},
+                         {"state", m.registered ? "registered" : "candidate"},
+                         {"world_from_marker", m.registered ? PoseToJson(m.world_from_marker) : nlohmann::json()},
+                         {"corners_world_m", m.registered ? CornersWorldJson(m.world_from_marker, m.side_m) : nlohmann::json()},
+                         {"observations", m.observations}});
+    }
+    json["maps"].push_back({{"map_id", map.map_id},
+                            {"metric", map.metric},
+                            {"root_marker", map.root_marker < 0 ? nlohmann::json() : nlohmann::json(map.root_marker)},
+                            {"observations_of", map.observations_of},
+                            {"markers", markers}});
+  }
+  return json;
+}
+
+}  // namespace monotag

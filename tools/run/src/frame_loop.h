@@ -1,0 +1,58 @@
+#pragma once
+// The one frame loop of `monotag run`, for every mode: frames of the range in input order,
+// each prepared by the front end (reading, marker detection and admission, and in the SLAM
+// modes ORB extraction) and then consumed. With two or more threads the front end runs up
+// to kFramesAhead frames ahead of the consumer on its own thread (joined in frame order,
+// so the output is the same bytes for any thread count). The first frame is prepared
+// inline: it may create what the later ones need (the camera at the image's size).
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "monotag/core/prefetch_queue.h"
+#include "monotag/core/stopwatch.h"
+#include "monotag/frontend/recording.h"
+#include "monotag/run/progress.h"
+#include "monotag/run/run_common.h"
+
+namespace monotag {
+
+// A keyframe's bundle adjustment takes as long as the front end needs for 5-6 frames: a
+// queue of 4 stalled the front end then and left the tracker waiting afterwards (desk_loop
+// orb 5.9 -> 5.5 s with 16; 64 gave no more).
+constexpr int kFramesAhead = 16;
+
+// Returns the seconds the consumer waited for the front end.
+template <typename Item>
+double ForEachFrame(FrameSource* frames, FrameRange range, int threads, const std::string& label,
+                    const std::function<Item(RecordingFrame*)>& prepare,
+                    const std::function<void(Item*)>& consume) {
+  const int64_t count = frames->frame_count();
+  const auto next = [&]() -> std::optional<Item> {
+    RecordingFrame frame;
+    do {
+      if (!frames->Next(&frame)) return std::nullopt;
+    } while (frame.index < range.first);
+    if (range.end >= 0 && frame.index >= range.end) return std::nullopt;
+    return prepare(&frame);
+  };
+  Progress progress(label);
+  double waiting_s = 0.0;
+  std::optional<Item> current = next();
+  std::optional<PrefetchQueue<Item>> ahead;
+  if (current && threads >= 2) ahead.emplace(next, kFramesAhead);
+  int64_t done = range.first;
+  while (current) {
+    consume(&*current);
+    progress.Update(static_cast<int>(++done), static_cast<int>(range.end >= 0 ? range.end : count));
+    const Stopwatch wait;
+    current = ahead ? ahead->Next() : next();
+    if (ahead) waiting_s += wait.Seconds();
+  }
+  ahead.reset();
+  progress.Finish();
+  return waiting_s;
+}
+
+}  // namespace monotag

@@ -1,0 +1,73 @@
+#include "observation_cache.h"
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/hash.h"
+#include "monotag/core/logging.h"
+#include "monotag/frontend/marker_observation_json.h"
+
+#include <spdlog/spdlog.h>
+
+namespace monotag {
+namespace fs = std::filesystem;
+namespace {
+constexpr const char* kSchema = "monotag.observations/1";
+}  // namespace
+
+std::string ImageHash(const Image& image) {
+  Fnv1aHash hash;
+  const int header[3] = {image.width, image.height, image.channels};
+  hash.Add(header, sizeof(header));
+  hash.Add(image.pixels.data(), image.pixels.size());
+  return hash.hex();
+}
+
+ObservationCache::ObservationCache(const std::string& out_path, const std::string& key) {
+  for (const std::string& candidate : {out_path + "/observations.jsonl", out_path + ".partial/observations.jsonl"}) {
+    if (!fs::is_regular_file(candidate)) continue;
+    std::istringstream in(ReadTextFile(candidate));
+    std::string line;
+    if (!std::getline(in, line)) continue;
+    std::map<int64_t, Entry> entries;
+    try {
+      const nlohmann::json header = nlohmann::json::parse(line);
+      if (header.value("schema", "") != kSchema || header.value("key", "") != key) continue;
+      while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        const nlohmann::json record = nlohmann::json::parse(line);
+        Entry entry;
+        entry.image_hash = record.at("image_hash").get<std::string>();
+        for (const auto& m : record.at("markers")) entry.markers.push_back(AdmittedMarkerFromJson(m));
+        entries[record.at("frame").get<int64_t>()] = std::move(entry);
+      }
+    } catch (const std::exception& error) {
+      // A truncated last line from an interruption: keep what parsed before it.
+      Log()->warn("observation cache '{}' stops early: {}", candidate, error.what());
+    }
+    if (entries.size() > entries_.size()) entries_ = std::move(entries);
+  }
+}
+
+const std::vector<AdmittedMarker>* ObservationCache::Find(int64_t frame, const std::string& image_hash) const {
+  const auto it = entries_.find(frame);
+  if (it == entries_.end() || it->second.image_hash != image_hash) return nullptr;
+  return &it->second.markers;
+}
+
+ObservationWriter::ObservationWriter(const std::string& path, const std::string& key) : out_(path) {
+  if (!out_) throw IoError("cannot write '" + path + "'");
+  out_ << nlohmann::json({{"schema", kSchema}, {"key", key}}).dump() << "\n";
+}
+
+void ObservationWriter::Append(int64_t frame, const std::string& image_hash, const std::vector<AdmittedMarker>& markers) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const AdmittedMarker& m : markers) list.push_back(AdmittedMarkerToJson(m));
+  out_ << nlohmann::json({{"frame", frame}, {"image_hash", image_hash}, {"markers", list}}).dump() << "\n";
+  out_.flush();
+}
+
+}  // namespace monotag

@@ -1,0 +1,23 @@
+#include "monotag/run/run_common.h"
+
+#include <stdexcept>
+
+#include "monotag/core/errors.h"
+
+namespace monotag {
+
+FrameRange FrameRangeOf(const std::string& text) {
+  if (text.empty()) return {0, -1};
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) throw ConfigError("--frames '" + text + "': expected A:B");
+  try {
+    const int64_t first = colon == 0 ? 0 : std::stoll(text.substr(0, colon));
+    const int64_t last = colon + 1 == text.size() ? -1 : std::stoll(text.substr(colon + 1));
+    if (first < 0 || (last >= 0 && last <= first)) throw ConfigError("--frames '" + text + "': need 0 <= A < B");
+    return {first, last};
+  } catch (const std::logic_error&) {
+    throw ConfigError("--frames '" + text + "': expected whole numbers A:B");
+  }
+}
+
+}  // namespace monotag

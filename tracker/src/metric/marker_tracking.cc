@@ -1,0 +1,386 @@
+#include "metric/marker_tracking.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <set>
+
+#include "monotag/backend/joint_bundle_adjustment.h"
+#include "monotag/core/angles.h"
+#include "metric/anchor_views.h"
+
+namespace monotag {
+namespace {
+
+
+double AngleDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) { return a.angularDistance(b) * kRadToDeg; }
+
+MarkerCornerObservation CornerObservation(const KeyFrameMarker& m, int camera, int marker) {
+  MarkerCornerObservation o;
+  o.camera = camera;
+  o.marker = marker;
+  o.corners_px = m.corners_px;
+  o.weight = m.weight;
+  return o;
+}
+
+// Registered anchors of `map` among `markers`, as fixed blocks of a joint problem.
+void AddFixedAnchors(const Map& map, const std::vector<KeyFrameMarker>& markers, const std::vector<int>& excluded,
+                     JointBundleProblem* problem, std::vector<int>* ids) {
+  for (const KeyFrameMarker& m : markers) {
+    const auto it = map.markers().find(m.id);
+    if (it == map.markers().end() || !it->second.registered) continue;
+    if (std::find(excluded.begin(), excluded.end(), m.id) != excluded.end()) continue;
+    problem->marker_observations.push_back(CornerObservation(m, 0, static_cast<int>(problem->world_from_marker.size())));
+    problem->world_from_marker.push_back(it->second.world_from_marker);
+    problem->side_m.push_back(it->second.side_m);
+    problem->marker_fixed.push_back(true);
+    ids->push_back(m.id);
+  }
+}
+
+JointBundleOptions JointOptions(const MetricOptions& options, int iterations) {
+  JointBundleOptions joint;
+  joint.points.max_iterations = iterations;
+  joint.markers.sigma_px = options.marker_sigma_px;
+  joint.markers.huber_px = options.marker_huber_px;
+  return joint;
+}
+
+// RMS over the full-weight observations of a solved problem, and the worst of them.
+std::pair<double, double> FullWeightRms(const JointBundleProblem& problem, const JointBundleSummary& summary) {
+  double sum = 0.0, worst = 0.0;
+  int n = 0;
+  for (size_t i = 0; i < problem.marker_observations.size(); ++i) {
+    if (problem.marker_observations[i].weight < 1.0) continue;
+    const double rms = summary.marker_rms_px[i];
+    if (!std::isfinite(rms)) return {std::numeric_limits<double>::infinity(), rms};
+    sum += rms * rms;
+    worst = std::max(worst, rms);
+    ++n;
+  }
+  return {n ? std::sqrt(sum / n) : std::numeric_limits<double>::infinity(), worst};
+}
+
+}  // namespace
+
+std::vector<KeyFrameMarker> StaticMarkerEvidence(const std::vector<AdmittedMarker>& admitted,
+                                                 const MetricOptions& options) {
+  std::vector<KeyFrameMarker> evidence;
+  for (const AdmittedMarker& a : admitted) {
+    const bool assist = !a.accepted && a.ambiguity == MarkerAmbiguity::kAssistOnly && a.best() &&
+                        a.reason != "undeclared_id";
+    if (!a.accepted && !assist) continue;
+    KeyFrameMarker m;
+    m.id = a.detection.id;
+    m.side_m = a.side_m;
+    m.corners_px = a.detection.corners_px;
+    m.weight = a.accepted ? 1.0 : options.assist_weight;
+    m.accepted = a.accepted;
+    m.resolved = a.accepted && a.ambiguity == MarkerAmbiguity::kResolved;
+    for (const MarkerPoseHypothesis& h : a.hypotheses) m.camera_from_marker.push_back(h.camera_from_marker);
+    m.rms_px = a.rms_px;
+    evidence.push_back(m);
+  }
+  return evidence;
+}
+
+const KeyFrameMarker* StrongestSeed(const std::vector<KeyFrameMarker>& markers, const MetricOptions& options) {
+  const KeyFrameMarker* best = nullptr;
+  double best_side = 0.0;
+  for (const KeyFrameMarker& m : markers) {
+    if (m.weight < 1.0 || !m.resolved || m.rms_px > options.seed_max_rms_px) continue;
+    double side = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 4; ++k) side = std::min(side, (m.corners_px[k] - m.corners_px[(k + 1) % 4]).norm());
+    if (side < options.seed_min_side_px || side <= best_side) continue;
+    best = &m;
+    best_side = side;
+  }
+  return best;
+}
+
+double MedianMarkerDistance(const std::vector<KeyFrameMarker>& markers) {
+  std::vector<double> distances;
+  for (const KeyFrameMarker& m : markers)
+    if (!m.camera_from_marker.empty()) distances.push_back(m.camera_from_marker[0].translation.norm());
+  if (distances.empty()) return 0.0;
+  std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
+  return distances[distances.size() / 2];
+}
+
+MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vector<KeyFrameMarker>& markers,
+                           const std::optional<Rigid3d>& predicted, const MetricOptions& options) {
+  MarkerPose result;
+  std::vector<const KeyFrameMarker*> visible;
+  bool resolved = false;
+  for (const KeyFrameMarker& m : markers) {
+    const auto it = map.markers().find(m.id);
+    if (m.weight < 1.0 || it == map.markers().end() || !it->second.registered) continue;
+    visible.push_back(&m);
+    resolved = resolved || m.resolved;
+  }
+  if (visible.empty()) {
+    result.reason = "no_registered_anchor";
+    return result;
+  }
+  // One unresolved marker cannot pick its own branch (docs/method.md).
+  if (visible.size() == 1 && !resolved) {
+    result.reason = "unresolved_alone";
+    return result;
+  }
+  std::vector<Rigid3d> starts;
+  for (const KeyFrameMarker* m : visible) {
+    const Rigid3d world_from_marker = map.markers().at(m->id).world_from_marker;
+    for (const Rigid3d& h : m->camera_from_marker) starts.push_back(h * world_from_marker.Inverse());
+  }
+  if (predicted) starts.push_back(*predicted);
+  // Consensus over anchors: every start is scored by how many visible anchors it explains
+  // (then by their RMS); those it does not explain leave the joint solve.
+  const Rigid3d* best_start = nullptr;
+  int best_count = -1;
+  double best_sum = 0.0;
+  for (const Rigid3d& start : starts) {
+    int count = 0;
+    double sum = 0.0;
+    for (const KeyFrameMarker* m : visible) {
+      const MarkerLandmark& landmark = map.markers().at(m->id);
+      const double rms = MarkerObservationRms(camera, start, landmark.world_from_marker, landmark.side_m, m->corners_px);
+      if (!(rms <= 2.0 * options.max_marker_rms_px)) continue;
+      ++count;
+      sum += rms * rms;
+    }
+    if (count > best_count || (count == best_count && sum < best_sum)) {
+      best_start = &start;
+      best_count = count;
+      best_sum = sum;
+    }
+  }
+  if (!best_start) {
+    result.reason = "no_pose_hypothesis";
+    return result;
+  }
+  std::vector<int> excluded;
+  for (const KeyFrameMarker* m : visible) {
+    const MarkerLandmark& landmark = map.markers().at(m->id);
+    const double rms =
+        MarkerObservationRms(camera, *best_start, landmark.world_from_marker, landmark.side_m, m->corners_px);
+    if (!(rms <= 2.0 * options.max_marker_rms_px)) excluded.push_back(m->id);
+  }
+  JointBundleProblem problem;
+  problem.camera_from_world = {*best_start};
+  problem.camera_fixed = {false};
+  std::vector<int> ids;
+  AddFixedAnchors(map, markers, excluded, &problem, &ids);
+  const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 20));
+  const double rms = FullWeightRms(problem, summary).first;
+  if (!summary.usable || !std::isfinite(rms)) {
+    result.reason = "marker_rms";
+    return result;
+  }
+  result.camera_from_world = problem.camera_from_world[0];
+  result.rms_px = rms;
+  for (size_t i = 0; i < ids.size(); ++i)
+    if (problem.marker_observations[i].weight >= 1.0) result.marker_ids.push_back(ids[i]);
+  // docs/outputs.md: the pose is accepted at a corner RMS of its anchors within the limit, as in
+  // the marker-only reconstruction; a single anchor above it is reported by the frame's
+  // anchor consistency (residual-warning), and one far above it already left the solve.
+  result.ok = rms <= options.max_marker_rms_px;
+  result.reason = result.ok ? "ok" : "marker_rms";
+  // Subset-switch veto (docs/method.md): a pose that leaves >= 2 of >= 3 visible anchors
+  // unexplained and jumps away from the prediction is a different subset's story.
+  const int unexplained = static_cast<int>(visible.size() - result.marker_ids.size());
+  if (result.ok && predicted && visible.size() >= 3 && unexplained >= options.subset_veto_min_unexplained &&
+      (result.camera_from_world.Inverse().translation - predicted->Inverse().translation).norm() >
+          options.subset_veto_jump_m) {
+    result.ok = false;
+    result.reason = "subset_switch_veto";
+  }
+  return result;
+}
+
+JointPoseResult RefinePoseWithMarkers(const Camera& camera, const Map& map, const OrbFeatures& features,
+                                      const std::vector<std::pair<int, MapPointId>>& point_matches,
+                                      const std::vector<KeyFrameMarker>& markers, const Rigid3d& camera_from_world,
+                                      const MetricOptions& options) {
+  JointPoseResult result;
+  result.camera_from_world = camera_from_world;
+  std::vector<int> excluded;
+  for (int round = 0; round < 2; ++round) {
+    JointBundleProblem problem;
+    problem.camera_from_world = {result.camera_from_world};
+    problem.camera_fixed = {false};
+    for (const auto& [index, point] : point_matches) {
+      const OrbKeypoint& k = features.keypoints[index];
+      problem.point_observations.push_back(
+          {0, static_cast<int>(problem.points.size()), k.pixel, std::pow(1.2, k.octave)});
+      problem.points.push_back(map.map_point(point).position_world);
+    }
+    problem.point_fixed.assign(problem.points.size(), true);
+    std::vector<int> ids;
+    AddFixedAnchors(map, markers, excluded, &problem, &ids);
+    if (problem.marker_observations.empty()) return result;
+    const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 10));
+    if (!summary.usable) return result;
+    std::vector<int> conflicting;
+    for (size_t i = 0; i < ids.size(); ++i)
+      if (summary.marker_rms_px[i] > options.max_marker_rms_px) conflicting.push_back(ids[i]);
+    if (!conflicting.empty() && round == 0) {
+      excluded = conflicting;  // solve again without the markers the ORB evidence contradicts
+      for (size_t i = 0; i < ids.size(); ++i)
+        if (problem.marker_observations[i].weight >= 1.0 &&
+            std::find(conflicting.begin(), conflicting.end(), ids[i]) != conflicting.end())
+          result.conflicting_ids.push_back(ids[i]);
+      continue;
+    }
+    result.camera_from_world = problem.camera_from_world[0];
+    const auto [rms, worst] = FullWeightRms(problem, summary);
+    result.marker_rms_px = rms;
+    for (size_t i = 0; i < ids.size(); ++i)
+      if (problem.marker_observations[i].weight >= 1.0 && summary.marker_rms_px[i] <= options.max_marker_rms_px)
+        result.marker_ids.push_back(ids[i]);
+    return result;
+  }
+  return result;
+}
+
+std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOptions& options,
+                                 std::vector<std::string>* details) {
+  struct Estimate {
+    Rigid3d world_from_marker;
+    Eigen::Vector3d centre;
+    double distance_m;
+    KeyFrameId keyframe;
+    const KeyFrameMarker* observation;
+  };
+  std::map<int, std::vector<Estimate>> estimates;
+  std::map<int, double> sides;
+  const std::set<int> awaiting = AnchorsAwaitingClosure(*map);
+  for (const auto& [id, kf] : map->keyframes()) {
+    for (const KeyFrameMarker& m : kf.markers) {
+      const auto it = map->markers().find(m.id);
+      if (it != map->markers().end() && it->second.registered) continue;
+      sides[m.id] = m.side_m;
+      if (m.weight < 1.0 || !m.resolved) continue;
+      const Rigid3d world_from_camera = kf.camera_from_world.Inverse();
+      estimates[m.id].push_back({world_from_camera * m.camera_from_marker[0], world_from_camera.translation,
+                                 m.camera_from_marker[0].translation.norm(), id, &m});
+    }
+  }
+  std::vector<int> registered;
+  for (const auto& [id, side] : sides) {
+    MarkerLandmark& landmark = map->mutable_marker(id);  // a candidate from its first sighting
+    landmark.id = id;
+    landmark.side_m = side;
+    const auto found = estimates.find(id);
+    if (awaiting.count(id) || found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes)
+      continue;
+    const std::vector<Estimate>& list = found->second;
+    double baseline = 0.0;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const Estimate& a : list) {
+      mean += a.world_from_marker.translation / static_cast<double>(list.size());
+      for (const Estimate& b : list) baseline = std::max(baseline, (a.centre - b.centre).norm());
+    }
+    if (baseline < options.registration_min_baseline_m) continue;
+    // The estimate nearest the mean is the representative; all must agree with it.
+    const Estimate* representative = &list[0];
+    for (const Estimate& e : list)
+      if ((e.world_from_marker.translation - mean).norm() <
+          (representative->world_from_marker.translation - mean).norm())
+        representative = &e;
+    bool agree = true;
+    for (const Estimate& e : list) {
+      const double allowed = options.registration_max_disagreement_m + 0.03 * e.distance_m;
+      agree = agree && (e.world_from_marker.translation - representative->world_from_marker.translation).norm() <= allowed &&
+              AngleDeg(e.world_from_marker.rotation, representative->world_from_marker.rotation) <=
+                  options.registration_max_disagreement_deg;
+    }
+    if (!agree) continue;
+    const Rigid3d world_from_marker(representative->world_from_marker.rotation, mean);
+    // Positive depth and a bounded residual in every keyframe that saw it.
+    bool explained = true;
+    double worst = 0.0;
+    for (const Estimate& e : list) {
+      const Rigid3d& camera_from_world = map->keyframe(e.keyframe).camera_from_world;
+      const double rms =
+          MarkerObservationRms(camera, camera_from_world, world_from_marker, side, e.observation->corners_px);
+      explained = explained && std::isfinite(rms) && rms <= 2.0 * options.max_marker_rms_px &&
+                  (camera_from_world * world_from_marker).translation.z() > 0;
+      worst = std::max(worst, rms);
+    }
+    if (!explained) continue;
+    landmark.world_from_marker = world_from_marker;
+    landmark.registered = true;
+    registered.push_back(id);
+    if (details)
+      details->push_back("marker " + std::to_string(id) + ": " + std::to_string(list.size()) + " keyframes, baseline " +
+                         std::to_string(baseline) + " m, worst rms " + std::to_string(worst) + " px");
+  }
+  return registered;
+}
+
+MetricisationResult TryMetricise(const Camera& camera, Map* map, const MetricOptions& options) {
+  MetricisationResult result;
+  int keyframes_with_evidence = 0;
+  std::map<int, std::vector<AnchorView>> centres = AnchorViews(*map, &result.observations, &keyframes_with_evidence);
+  result.keyframes = keyframes_with_evidence;
+  if (result.observations < options.scale_min_observations || keyframes_with_evidence < options.scale_min_keyframes) {
+    result.reason = "too_few_marker_observations";
+    return result;
+  }
+  int best = -1;
+  for (const auto& [id, list] : centres)
+    if (best < 0 || list.size() > centres[best].size()) best = id;
+  const auto& list = centres[best];
+  result.marker = best;
+  if (static_cast<int>(list.size()) < options.scale_min_keyframes) {
+    result.reason = "too_few_keyframes_on_one_anchor";
+    return result;
+  }
+  result.translation_m = MarkerTravel(list);
+  if (result.translation_m < options.scale_min_translation_m) {
+    result.reason = "too_little_marker_translation";
+    return result;
+  }
+  const std::optional<Sim3d> fitted = FitSimilarity(list);
+  if (!fitted) {
+    result.reason = "degenerate_alignment";
+    return result;
+  }
+  const Sim3d marker_from_map = *fitted;
+  const double scale = marker_from_map.scale();
+  double squared = 0.0;
+  for (const AnchorView& c : list) squared += (marker_from_map * c.centre_map - c.centre_marker).squaredNorm();
+  result.residual_m = std::sqrt(squared / list.size());
+  result.scale = scale;
+  if (result.residual_m > options.scale_max_residual_ratio * result.translation_m) {
+    result.reason = "inconsistent_marker_translation";
+    return result;
+  }
+  // Commit atomically: apply, check the anchor is explained in every keyframe, else restore.
+  const Map backup = *map;
+  map->ApplySimilarity(marker_from_map);
+  MarkerLandmark& anchor = map->mutable_marker(best);
+  anchor.id = best;
+  anchor.world_from_marker = Rigid3d();
+  anchor.registered = true;
+  for (const auto& [id, kf] : map->keyframes()) {
+    for (const KeyFrameMarker& m : kf.markers) {
+      if (m.id != best || m.weight < 1.0) continue;
+      anchor.side_m = m.side_m;
+      const double rms = MarkerObservationRms(camera, kf.camera_from_world, anchor.world_from_marker, m.side_m, m.corners_px);
+      if (!std::isfinite(rms) || rms > 4.0 * options.max_marker_rms_px) {
+        *map = backup;
+        result.reason = "anchor_not_explained_after_scaling";
+        return result;
+      }
+    }
+  }
+  map->SetMetric();
+  result.committed = true;
+  result.reason = "ok";
+  return result;
+}
+
+}  // namespace monotag

@@ -1,0 +1,102 @@
+// Map merging at keyframes: by place recognition, or through a common registered anchor.
+
+#include "monotag/tracker/monocular_tracker.h"
+
+#include "slam/map_merging.h"
+#include "slam/tracker_parts.h"
+
+namespace monotag {
+
+void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PreparedFrame& current) {
+  Map& map = *atlas_.maps()[current_map_];
+  const int current_index = current_map_;
+  // A map whose scale a closure contradicted takes part in no merge: its keyframe ids mark
+  // the contradicted stretch, and merged keyframes would land in it.
+  if (map.scale_contradicted()) return;
+  for (int other_index = static_cast<int>(atlas_.maps().size()) - 1; other_index >= 0; --other_index) {
+    Map& other = *atlas_.maps()[other_index];
+    if (other_index == current_index || other.empty() || other.scale_contradicted() || !place_index_.count(other_index))
+      continue;
+    const auto candidates = PlaceCandidates(map, keyframe, place_index_.at(current_index),
+                                            place_index_.at(other_index), {}, options_.loop,
+                                            static_cast<size_t>(options_.loop.max_candidates));
+    for (const auto& [candidate, votes] : candidates) {
+      const bool rigid = map.metric() && other.metric();
+      const LoopResult place = VerifyPlace(camera_, map, keyframe, other, candidate, !rigid, options_.loop);
+      const std::string evidence = "keyframe " + std::to_string(keyframe.value()) + " with " +
+                                   MapName(other_index) + " keyframe " + std::to_string(candidate.value()) + ": " +
+                                   std::to_string(votes) + " score, " + std::to_string(place.matches) + " matches, " +
+                                   std::to_string(place.inliers) + " inliers, " +
+                                   std::to_string(place.projection_matches) + " projected";
+      if (!place.accepted) {
+        // Only candidates that reached the geometric check are worth a record.
+        if (place.matches >= options_.loop.min_matches)
+          Emit(EventType::kMergeRejected, current, current_index,
+               evidence + "; " + place.reason);
+        continue;
+      }
+      const double disagreement =
+          CommonAnchorDisagreement(map, other, CurrentWorldFromOtherWorld(map, keyframe, other, place));
+      if (disagreement > options_.merge_max_anchor_disagreement_m) {
+        Emit(EventType::kMergeRejected, current, current_index,
+             evidence + "; a common anchor disagrees by " + std::to_string(disagreement) + " m");
+        continue;
+      }
+      const bool current_survives = CurrentMapSurvives(map, current_index, other, other_index);
+      AdoptMerge(current_index, other_index, MergeMaps(&map, keyframe, &other, place, current_survives), evidence,
+                 current);
+      return;
+    }
+  }
+}
+
+void MonocularTracker::TryAnchorMerge(KeyFrameId keyframe, const PreparedFrame& current) {
+  Map& map = *atlas_.maps()[current_map_];
+  const int current_index = current_map_;
+  if (!map.metric() || map.scale_contradicted()) return;  // see TryMapMerge
+  for (int other_index = 0; other_index < static_cast<int>(atlas_.maps().size()); ++other_index) {
+    Map& other = *atlas_.maps()[other_index];
+    if (other_index == current_index || other.empty() || !other.metric() || other.scale_contradicted()) continue;
+    const int marker = CommonAnchorForMerge(camera_, map, other, options_.anchor_merge);
+    if (marker < 0) continue;
+    const double disagreement =
+        CommonAnchorDisagreement(map, other, CurrentWorldFromOtherWorldThroughAnchor(map, other, marker));
+    const std::string evidence = "common anchor " + std::to_string(marker) + " with " + MapName(other_index);
+    if (disagreement > options_.merge_max_anchor_disagreement_m) {
+      Emit(EventType::kMergeRejected, current, current_index,
+           evidence + "; another common anchor disagrees by " + std::to_string(disagreement) + " m");
+      continue;
+    }
+    const bool current_survives = CurrentMapSurvives(map, current_index, other, other_index);
+    AdoptMerge(current_index, other_index, MergeMapsThroughAnchor(&map, keyframe, &other, marker, current_survives),
+               evidence, current);
+    return;
+  }
+}
+
+void MonocularTracker::AdoptMerge(int current_index, int other_index, const MapMergeResult& merge,
+                                  const std::string& evidence, const PreparedFrame& current) {
+  const int survivor = merge.current_survives ? current_index : other_index;
+  const int absorbed = merge.current_survives ? other_index : current_index;
+  Map& merged = *atlas_.maps()[survivor];
+  GlobalBundleAdjustment(camera_, &merged, options_.local_bundle);
+  // The absorbed map's keyframes are found again under their new ids.
+  KeyFrameIndex& index = place_index_.at(survivor);
+  for (const auto& [old_id, new_id] : merge.ids.keyframes) index.Add(new_id, KeyPointDescriptors(merged.keyframe(new_id)));
+  place_index_.erase(absorbed);
+  // Both maps' candidate chains name keyframes by ids the merge renumbered or joined.
+  loop_consistency_.erase(absorbed);
+  loop_consistency_.erase(survivor);
+  for (TrackedFrame& f : frames_)
+    if (f.map == absorbed) f.map = survivor;
+  current_map_ = survivor;
+  reference_keyframe_ = merge.current_keyframe;
+  last_pose_ = merged.keyframe(merge.current_keyframe).camera_from_world;
+  if (!merge.current_survives) velocity_.translation *= merge.scale;
+  Emit(EventType::kMapMerge, current, survivor,
+       MapName(absorbed) + " into " + MapName(survivor) + " (" + evidence + "), scale " +
+       std::to_string(merge.scale) + ", " + std::to_string(merge.fused) + " points fused, " +
+       std::to_string(merge.ids.keyframes.size()) + " keyframes moved");
+}
+
+}  // namespace monotag
