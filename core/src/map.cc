@@ -231,6 +231,15 @@ Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
   for (const auto& [id, kf] : other->keyframes_) ids.keyframes[id] = KeyFrameId(next_keyframe_++);
   for (const auto& [id, point] : other->points_) ids.points[id] = MapPointId(next_point_++);
   auto keyframe_id = [&](KeyFrameId id) { return id.valid() ? ids.keyframes.at(id) : id; };
+  // A point's reference keyframe may have been culled since it made the point (its id still
+  // dates the point's birth for culling): it becomes the next keyframe that survived, which
+  // keeps the order of births. The same holds for a frame anchored on a culled keyframe
+  // whose parent was unknown: it had no pose, and gets none.
+  auto surviving_keyframe_id = [&](KeyFrameId id) {
+    if (!id.valid() || ids.keyframes.empty()) return KeyFrameId();
+    const auto next = ids.keyframes.lower_bound(id);
+    return next == ids.keyframes.end() ? ids.keyframes.rbegin()->second : next->second;
+  };
   const KeyFrameId other_root = other->keyframes_.empty() ? KeyFrameId() : other->keyframes_.begin()->first;
   for (auto& [old_id, kf] : other->keyframes_) {
     kf.id = keyframe_id(old_id);
@@ -252,7 +261,7 @@ Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
   if (other_root.valid()) mutable_keyframe(attach_to).children.insert(ids.keyframes.at(other_root));
   for (auto& [old_id, point] : other->points_) {
     point.id = ids.points.at(old_id);
-    point.reference = keyframe_id(point.reference);
+    point.reference = surviving_keyframe_id(point.reference);
     FlatMap<KeyFrameId, int> observations;
     for (const auto& [k, index] : point.observations) observations[keyframe_id(k)] = index;
     point.observations = observations;
@@ -260,7 +269,8 @@ Map::AbsorbedIds Map::Absorb(Map* other, KeyFrameId attach_to) {
     points_.emplace(new_id, std::move(point));
   }
   for (const auto& [frame, anchor] : other->frame_anchors_)
-    frame_anchors_[frame] = {keyframe_id(anchor.reference), anchor.camera_from_reference};
+    if (ids.keyframes.count(anchor.reference))
+      frame_anchors_[frame] = {ids.keyframes.at(anchor.reference), anchor.camera_from_reference};
   for (const auto& [id, marker] : other->markers_) {
     MarkerLandmark& here = markers_[id];
     if (!here.registered) here = marker;

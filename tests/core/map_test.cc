@@ -205,6 +205,26 @@ struct KeyFrameChain {
 
 // Erasing a keyframe with two children: re-parenting one may look at a keyframe in the other
 // child's subtree, whose way up passes the erased keyframe.
+// Keyframe culling leaves a point's reference on the culled keyframe (the id still dates the
+// point's birth). A later merge of that map must not fail on it (it threw map::at in mode orb
+// after losses): the reference becomes the next keyframe that survived.
+TEST(Map, AbsorbingAMapWhoseKeyFrameWasCulled) {
+  Fixture here, there;
+  const MapPointId born_at_culled = there.map.AddMapPoint(Eigen::Vector3d(0, 1, 5), {}, there.kfs[1]);
+  there.map.AddObservation(there.kfs[2], 19, born_at_culled);
+  there.map.AddObservation(there.kfs[3], 19, born_at_culled);
+  there.map.SetFrameAnchor(FrameId(11), {there.kfs[1], Rigid3d()});
+  there.map.EraseKeyFrame(there.kfs[1]);
+  ASSERT_EQ(there.map.map_point(born_at_culled).reference, there.kfs[1]);
+  Map::AbsorbedIds ids;
+  ASSERT_NO_THROW(ids = here.map.Absorb(&there.map, here.kfs[3]));
+  const MapPoint& point = here.map.map_point(ids.points.at(born_at_culled));
+  EXPECT_EQ(point.reference, ids.keyframes.at(there.kfs[2]));
+  EXPECT_TRUE(here.map.HasKeyFrame(point.reference));
+  // The frame moved to the culled keyframe's parent before the merge and keeps its pose.
+  EXPECT_TRUE(here.map.FrameCameraFromWorld(FrameId(11)).has_value());
+}
+
 TEST(Map, ErasingAKeyFrameWithSeveralSubtrees) {
   Map map{MapId(0)};
   KeyFrameChain chain(&map, 5);

@@ -139,7 +139,8 @@ TEST(FullRun, AmbiguousSmallMarkerNeverMakesThePoseJump) {
 // The transition-map rule (docs/method.md): an ORB map started on the walk between the
 // stations sees station B's anchors but cannot become metric (the metricisation gate is set
 // out of reach); after 2 s of strong anchor evidence a marker-seeded metric map starts and
-// publishes metric poses, while the arbitrary map is kept (and not published).
+// publishes metric poses, while the arbitrary map is kept (and not published). Its frames
+// that saw the anchors get their poses from the metric map's anchors in the final pass.
 TEST(FullRun, AnchorsWithoutVisualScaleStartATransitionMap) {
   const fs::path rec = Temp("transition_rec"), out = Temp("transition_out");
   ASSERT_EQ(Monotag("synth --scenario two_stations --frames 350 --out " + rec.string() + " --force"), 0);
@@ -158,8 +159,11 @@ TEST(FullRun, AnchorsWithoutVisualScaleStartATransitionMap) {
   EXPECT_GE(transition_frame - first_anchor_frame, 60);  // 2 s at 30 fps, not earlier
   for (const auto& frame : ReadLines(out / "frames.jsonl")) {
     const int f = frame["frame"];
-    if (f < transition_frame) {
-      EXPECT_FALSE(frame["camera"]["valid"]) << f;  // arbitrary scale: not published
+    if (f < transition_frame && frame["camera"]["valid"]) {
+      // Arbitrary scale: not published as tracked; only as a pose from the final anchors.
+      EXPECT_EQ(frame["camera"]["recovered"]["method"], "anchor-pose") << f;
+      EXPECT_EQ(frame["camera"]["map_id"], "map_1") << f;
+      EXPECT_GE(f, first_anchor_frame) << f;
     }
     if (f == transition_frame) {
       EXPECT_TRUE(frame["camera"]["valid"]);
@@ -218,6 +222,53 @@ TEST(FullRun, LowParallaxWalkIsReanchoredAtTheSecondStation) {
     EXPECT_GE(maps[mode].frames, 340) << mode;
     EXPECT_LE(maps[mode].ate_rmse_m, 0.01) << mode;
   }
+}
+
+// room_loop starts with two small anchors too weak to seed a map; the two-view start comes
+// at frame 5, and the anchors register later. The final pass poses the first frames from
+// the registered anchors alone: every frame mode markers publishes, mode full publishes too,
+// each recovered camera centre as far from the first tracked one as the truth says (within
+// 1 cm; no alignment needed); without the pass they stay invalid.
+TEST(FullRun, FramesBeforeTheStartArePosedByTheFinalAnchors) {
+  const fs::path rec = Temp("prefix_rec"), full = Temp("prefix_full"), markers = Temp("prefix_markers"),
+                 off = Temp("prefix_off");
+  ASSERT_EQ(Monotag("synth --scenario room_loop --frames 40 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + full.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + markers.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --set metric.recover_from_anchors=false --out " + off.string() +
+                    " --force"),
+            0);
+  const auto valid_frames = [](const fs::path& out) {
+    std::map<int64_t, nlohmann::json> valid;
+    for (const auto& r : ReadLines(out / "frames.jsonl"))
+      if (r["camera"]["valid"]) valid[r["frame"].get<int64_t>()] = r["camera"];
+    return valid;
+  };
+  const auto in_full = valid_frames(full), in_markers = valid_frames(markers), in_off = valid_frames(off);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  const auto centre = [](const nlohmann::json& camera) {
+    const auto& t = camera["world_from_camera"]["t_m"];
+    return Eigen::Vector3d(t[0], t[1], t[2]);
+  };
+  int64_t tracked = -1;  // the first frame posed by forward tracking
+  for (const auto& [frame, camera] : in_full)
+    if (camera["recovered"].is_null() && tracked < 0) tracked = frame;
+  ASSERT_GE(tracked, 0);
+  int recovered = 0;
+  for (const auto& [frame, camera] : in_markers) EXPECT_TRUE(in_full.count(frame)) << "frame " << frame;
+  for (const auto& [frame, camera] : in_full) {
+    if (camera["recovered"].is_null()) continue;
+    ++recovered;
+    EXPECT_EQ(camera["recovered"]["method"], "anchor-pose");
+    EXPECT_EQ(camera["source"], "marker");
+    EXPECT_FALSE(in_off.count(frame)) << "frame " << frame << " had a pose without the pass";
+    const double estimated = (centre(camera) - centre(in_full.at(tracked))).norm();
+    const double true_distance =
+        (truth[frame].world_from_body.translation - truth[tracked].world_from_body.translation).norm();
+    EXPECT_NEAR(estimated, true_distance, 0.01) << "frame " << frame;
+  }
+  EXPECT_GE(recovered, 4);
+  EXPECT_TRUE(HasEvent(full, "recovery"));
 }
 
 TEST(FullRun, NoMarkersPublishesNothingAndSaysWhy) {

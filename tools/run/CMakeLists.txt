@@ -14,4 +14,4 @@ add_library(monotag::run ALIAS monotag_run)
 target_include_directories(monotag_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_run
   PUBLIC monotag::core monotag::frontend monotag::tracker nlohmann_json::nlohmann_json
-  PRIVATE monotag::output monotag::plugins monotag::backend spdlog::spdlog Threads::Threads monotag_warnings)
+  PRIVATE monotag::output monotag::plugins spdlog::spdlog Threads::Threads monotag_warnings)

@@ -27,6 +27,7 @@ const char* EventTypeName(EventType type) {
     case EventType::kMergeRejected: return "merge_rejected";
     case EventType::kFinalOptimization: return "final_optimization";
     case EventType::kMarkerLayoutBa: return "marker_layout_ba";
+    case EventType::kRecovery: return "recovery";
   }
   return "unknown";
 }

@@ -68,6 +68,7 @@ CameraRecord PublishTrackedFrame(const MonocularTracker& tracker, const TrackedF
     c.world_from_camera = camera_from_world->Inverse();
     c.source = t.source;
     c.metric_recovered_later = metric && !t.metric_at_capture;
+    c.recovered = t.recovered;
     c.inliers = t.inliers;
     c.rms_px = t.rms_px;
     c.confidence = t.confidence;

@@ -11,6 +11,13 @@ namespace {
 // Fixed decimals keep files small and byte-stable.
 double Round(double value, double scale) { return std::round(value * scale) / scale; }
 
+nlohmann::json RecoveryJson(const FrameRecovery& r) {
+  return {{"method", r.method},
+          {"inliers", r.inliers},
+          {"rms_px", Round(r.rms_px, 1e4)},
+          {"available_after_s", Round(r.available_after_s, 1e6)}};
+}
+
 nlohmann::json CameraJson(const CameraRecord& c) {
   const AnchorConsistency& a = c.anchor_consistency;
   return {{"valid", c.valid},
@@ -19,7 +26,7 @@ nlohmann::json CameraJson(const CameraRecord& c) {
           {"metric_state", c.metric_state},
           {"map_id", c.map_id.empty() ? nlohmann::json() : nlohmann::json(c.map_id)},
           {"map_revision", c.map_revision},
-          {"recovered", nullptr},
+          {"recovered", c.recovered ? RecoveryJson(*c.recovered) : nlohmann::json()},
           {"metric_recovered_later", c.metric_recovered_later},
           {"inliers", c.inliers},
           {"rms_px", Round(c.rms_px, 1e4)},

@@ -1,8 +1,5 @@
 #include "marker_front_end.h"
 
-#include <cmath>
-
-#include "monotag/backend/marker_bundle_adjustment.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/hash.h"
 #include "monotag/frontend/marker_dictionary.h"

@@ -135,6 +135,7 @@ void MonocularTracker::ProcessPrepared(PreparedFrame prepared) {
     TryInitialize(current, &record);
   }
   record.metric_at_capture = record.map >= 0 && atlas_.maps()[record.map]->metric();
+  if (!record.metric_at_capture) record.markers_without_metric_pose = current.markers;
   frames_.push_back(record);
 }
 
@@ -346,17 +347,17 @@ void MonocularTracker::AddKeyFrame(Map* map, const PreparedFrame& current, const
 }
 
 void MonocularTracker::Finish() {
-  if (options_.final_bundle_iterations <= 0) return;
   LocalBundleOptions options = options_.local_bundle;
   options.bundle.max_iterations = options_.final_bundle_iterations;
   for (const auto& map : atlas_.maps()) {
-    if (map->keyframes().size() < 2) continue;
+    if (options_.final_bundle_iterations <= 0 || map->keyframes().size() < 2) continue;
     const LocalBundleResult result = GlobalBundleAdjustment(camera_, map.get(), options);
     Emit(EventType::kFinalOptimization, frames_.empty() ? -1 : frames_.back().frame,
          frames_.empty() ? 0 : frames_.back().timestamp_ns, static_cast<int>(map->id().value()),
          std::to_string(result.free_keyframes) + " keyframes, " + std::to_string(result.points) +
          " points, " + std::to_string(result.markers) + " markers");
   }
+  RecoverFromAnchors();
 }
 
 std::optional<Rigid3d> MonocularTracker::CameraFromWorld(const TrackedFrame& frame) const {

@@ -37,6 +37,7 @@ enum class EventType {
   // Offline passes
   kFinalOptimization,  // global bundle adjustment of a map
   kMarkerLayoutBa,     // marker-only mode: the bundle adjustment of the marker layout
+  kRecovery,           // a span of frames without a pose given one by the final map's evidence
 };
 
 // The snake_case name written in events.jsonl (`keyframe`, `map_merge`, ...).

@@ -57,6 +57,10 @@ struct TrackedFrame {
   double rms_px = 0.0;      // support of the pose (pose_support.h): every observation carrying it
   double confidence = 0.0;
   std::vector<AnchorSighting> anchors_in_view;  // accepted static markers of the frame
+  // The frame's static-marker evidence while it has no metric pose: the final pass may
+  // still pose it from the final map's registered anchors (then cleared).
+  std::vector<KeyFrameMarker> markers_without_metric_pose;
+  std::optional<FrameRecovery> recovered;  // set by the final pass
 };
 
 // A frame's image evidence, extracted before the tracker sees it: a pure function of the
@@ -81,8 +85,9 @@ class MonocularTracker {
                              const FrameMarkerInput* markers = nullptr) const;
   void ProcessPrepared(PreparedFrame prepared);
 
-  // The final optimisation: a global bundle adjustment of every map. Frames follow their
-  // keyframes, so every published pose benefits.
+  // The final passes: a global bundle adjustment of every map (frames follow their
+  // keyframes, so every published pose benefits), then frames without a metric pose posed
+  // by the registered anchors of the final metric maps (metric.recover_from_anchors).
   void Finish();
 
   const Atlas& atlas() const { return atlas_; }
@@ -96,6 +101,7 @@ class MonocularTracker {
 
  private:
   // Every event goes through here (map_events.h lists the types); map -1: no map.
+  void RecoverFromAnchors();
   void Emit(EventType type, const PreparedFrame& at, int map_index, std::string detail);
   void Emit(EventType type, int64_t frame, TimestampNs timestamp_ns, int map_index, std::string detail);
   void TryInitialize(const PreparedFrame& current, TrackedFrame* record);

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -34,6 +35,14 @@ struct AnchorConsistency {
   double max_rms_px = 0.0;
 };
 
+// A pose given to a frame by an offline pass over the final map, not by forward tracking.
+struct FrameRecovery {
+  std::string method;  // anchor-pose: the final map's registered anchors alone
+  int inliers = 0;
+  double rms_px = 0.0;
+  double available_after_s = 0.0;  // from the frame's capture to the evidence that posed it
+};
+
 // The camera block of one frame's record.
 struct CameraRecord {
   int64_t frame = 0;
@@ -44,6 +53,7 @@ struct CameraRecord {
   std::string map_id;                 // empty when the frame belongs to no map
   int map_revision = 0;
   bool metric_recovered_later = false;  // tracked while arbitrary-scale, metric in the final map
+  std::optional<FrameRecovery> recovered;
   int inliers = 0;                      // correspondences supporting the pose (4 per marker)
   double rms_px = 0.0;
   double confidence = 0.0;

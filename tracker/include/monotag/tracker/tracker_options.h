@@ -163,6 +163,10 @@ struct MetricOptions {
   // Transition map: strong anchor evidence this long in an arbitrary-scale map that still
   // cannot be metricised starts a separate marker-seeded map (the arbitrary one is kept).
   double transition_map_after_s = 2.0;
+  // The final pass: a frame left without a metric pose (untracked, or in a map that never
+  // became metric) whose registered anchors of the final metric map give a marker-only pose
+  // under the tracking rules gets it (recovered, method anchor-pose).
+  bool recover_from_anchors = true;
 };
 
 // Config section `metric` (mode full): the rules that give and keep the metric scale.
@@ -229,6 +233,8 @@ void DeclareFields(V& v, MetricOptions& o) {
           "commit gate: background RMS may grow by this much ...");
   v.Field("reanchor_rms_ceiling_px", o.reanchor_rms_ceiling_px, Positive(), "px",
           "... and stays under this when it was under it");
+  v.Field("recover_from_anchors", o.recover_from_anchors, AnyValue(), "",
+          "final pass: frames without a metric pose get one from the final map's registered anchors");
   v.Field("transition_map_after_s", o.transition_map_after_s, Positive(), "s",
           "an arbitrary map seeing anchors this long starts a metric one");
 }
