@@ -11,7 +11,7 @@ monotag="${MONOTAG_BUILD_DIR:-$root/build}/tools/cli/monotag"
 mkdir -p "$work"
 echo "| scenario | camera | mode | frames | valid | maps | align | ATE RMSE mm | ATE max mm | Sim3 scale | RPE 1s mm | run ms/frame |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
-for scenario in desk_loop two_stations two_stations_low_parallax wrist_static wrist_dynamic low_texture no_markers marker_sizes room_loop; do
+for scenario in desk_loop two_stations two_stations_low_parallax wrist_static wrist_dynamic low_texture no_markers marker_sizes room_loop marker_board; do
   rec="$work/$scenario-$camera"
   out="$work/$scenario-$camera-$mode"
   [ -d "$rec" ] || "$monotag" -v 0 synth --scenario "$scenario" --camera "$camera" --out "$rec"

@@ -329,12 +329,41 @@ Scene MarkerSizes(uint32_t seed) {
   return scene;
 }
 
+// A close hand-held camera over a weakly textured table that carries a dense printed board
+// of 18 unsurveyed 34 mm anchors (6 x 3, 7 cm apart), with strong barrel distortion (k1
+// -0.42), head jitter and motion blur: what a user records when trying MonoTag on a board.
+Scene MarkerBoard(uint32_t seed) {
+  Scene scene = EmptyScene("marker_board", seed);
+  AddRoom(&scene, -2.5, 2.5, -2.5, 2.5, 2.7, "flat");
+  AddDesk(&scene, "desk", {0.0, 0.6, 0.75}, 0.0, 11, "blocks");
+  int id = 0;
+  for (int row = 0; row < 3; ++row)
+    for (int col = 0; col < 6; ++col)
+      AddDeskMarker(&scene, id++, {-0.192 + 0.07 * col, 0.513 + 0.07 * row, 0.75}, 0.0, 0.034);
+  scene.camera.model = "radtan";
+  scene.camera.hfov_deg = 80.0;
+  scene.camera.distortion = {-0.42, 0.2, 0.0005, -0.0003, -0.05};
+  scene.jitter.rotation_deg = 0.8;
+  scene.jitter.translation_m = 0.003;
+  scene.render.motion_blur_samples = 3;
+  const Eigen::Vector3d board(0.0, 0.6, 0.75);
+  // Held almost still over the board's near end (under 2 cm of travel) while the view pans
+  // along it, so the first anchor soon leaves the view; then a slow move back over it.
+  scene.camera_path = {Waypoint(0.0, {-0.02, 0.36, 1.05}, board + Eigen::Vector3d(-0.17, 0.0, 0.0)),
+                       Waypoint(1.5, {-0.01, 0.365, 1.055}, board + Eigen::Vector3d(0.02, 0.02, 0.0)),
+                       Waypoint(3.0, {0.0, 0.37, 1.05}, board + Eigen::Vector3d(0.17, 0.0, 0.0)),
+                       Waypoint(5.0, {0.10, 0.45, 1.08}, board + Eigen::Vector3d(0.0, 0.0, 0.0))};
+  scene.frames = 150;
+  return scene;
+}
+
 const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
   static const std::map<std::string, std::function<Scene(uint32_t)>> registry = {
       {"desk_loop", DeskLoop},         {"two_stations", TwoStations},
       {"wrist_static", WristStatic},   {"wrist_dynamic", WristDynamic},
       {"low_texture", LowTexture},     {"no_markers", NoMarkers},
       {"marker_sizes", MarkerSizes},   {"room_loop", RoomLoop},
+      {"marker_board", MarkerBoard},
       {"two_stations_low_parallax", TwoStationsLowParallax},
   };
   return registry;

@@ -1,6 +1,6 @@
 #pragma once
 // Built-in scenarios (docs/synthetic.md): desk_loop, two_stations (+ _low_parallax), wrist_static, wrist_dynamic,
-// low_texture, no_markers, and the helper scenes used by tests and benchmarks.
+// low_texture, no_markers, marker_sizes, room_loop, marker_board.
 
 #include <string>
 #include <vector>
