@@ -10,6 +10,7 @@ add_library(monotag_core
   src/map.cc
   src/rigid3.cc
   src/sim3.cc
+  src/staged_directory.cc
   src/time.cc
   src/trajectory.cc
   ${CMAKE_CURRENT_BINARY_DIR}/version.cc

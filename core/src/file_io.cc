@@ -63,27 +63,4 @@ void PrepareOutputDirectory(const std::string& path, bool force) {
   if (ec) throw IoError("cannot create folder '" + path + "': " + ec.message());
 }
 
-StagedDirectory::StagedDirectory(const std::string& final_path, bool force)
-    : final_path_(final_path), force_(force) {
-  std::error_code ec;
-  if (fs::exists(final_path_, ec) && !fs::is_empty(final_path_, ec) && !force_)
-    throw IoError("output folder '" + final_path_ + "' exists and is not empty (use --force)");
-  fs::path final(final_path_);
-  fs::path parent = final.parent_path().empty() ? fs::path(".") : final.parent_path();
-  staging_path_ = (parent / (final.filename().string() + ".partial")).string();
-  PrepareOutputDirectory(staging_path_, /*force=*/true);
-}
-
-void StagedDirectory::Commit() {
-  std::error_code ec;
-  if (fs::exists(final_path_, ec)) {
-    if (!fs::is_empty(final_path_, ec) && !force_)
-      throw IoError("output folder '" + final_path_ + "' appeared during the run (use --force)");
-    fs::remove_all(final_path_, ec);
-    if (ec) throw IoError("cannot remove '" + final_path_ + "': " + ec.message());
-  }
-  fs::rename(staging_path_, final_path_, ec);
-  if (ec) throw IoError("cannot move '" + staging_path_ + "' to '" + final_path_ + "'");
-}
-
 }  // namespace monotag

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <set>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -107,6 +108,35 @@ TEST(OrbRun, BlankStretchIsInvalidThenTrackingResumes) {
   const std::string events = ReadTextFile((out / "events.jsonl").string());
   EXPECT_TRUE(events.find("\"relocalization\"") != std::string::npos ||
               events.find("\"new_map\"") != std::string::npos);
+}
+
+// desk_loop with frames 20-40 black: tracking is lost, a new map starts after the loss and
+// merges into the first one when it sees its places again. The merge must not fail (a point
+// whose reference keyframe was culled made Map::Absorb throw), and the frame at the merge
+// belongs to the surviving map with its pose (it was left with the merged-away map's id,
+// valid: false and reason "ok").
+TEST(OrbRun, AMapMadeAfterALossMergesBack) {
+  const fs::path rec = Temp("merge_rec"), out = Temp("merge_out");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 60 --out " + rec.string() + " --force"), 0);
+  for (int f = 20; f <= 40; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", f);
+    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
+                  fs::copy_options::overwrite_existing);
+  }
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
+  const nlohmann::json summary = e2e::ReadJson(out / "summary.json");
+  EXPECT_EQ(summary["events"].value("map_merge", 0), 1);
+  EXPECT_FALSE(summary["invalid_reasons"].contains("ok"));
+  std::set<std::string> live;
+  for (const auto& map : summary["maps"]) live.insert(map["map_id"].get<std::string>());
+  for (const auto& record : e2e::ReadJsonLines(out / "frames.jsonl")) {
+    const nlohmann::json& camera = record["camera"];
+    const int frame = record["frame"];
+    EXPECT_EQ(camera["valid"].get<bool>(), camera["reason"] == "ok") << "frame " << frame;
+    if (!camera["map_id"].is_null()) EXPECT_TRUE(live.count(camera["map_id"])) << "frame " << frame;
+    if (frame >= 20 && frame <= 40) EXPECT_FALSE(camera["valid"].get<bool>()) << "frame " << frame;
+  }
 }
 
 // A cut back to where the recording started (room_loop's first 8 s, a blank, then its frames

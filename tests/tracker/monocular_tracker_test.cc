@@ -70,7 +70,8 @@ TEST_F(TrackerStates, StartTrackLoseRelocaliseAndNewMap) {
   EXPECT_EQ(Last().reason, "ok");
   EXPECT_EQ(Last().map, 0);
 
-  // A persistent loss ends the map's tracking; the next initialisation starts map 1.
+  // A persistent loss ends the map's tracking; the next initialisation starts map 1, which
+  // either stays a map of its own or merges into map 0 once it sees map 0's places.
   FeedBlank(8);
   EXPECT_EQ(Count(EventType::kLost), 1);
   FeedRendered(60, 100);
@@ -78,9 +79,11 @@ TEST_F(TrackerStates, StartTrackLoseRelocaliseAndNewMap) {
   EXPECT_EQ(Count(EventType::kInitialization), 2);
   std::set<int> maps;
   for (const TrackedFrame& f : tracker_->frames()) maps.insert(f.map);
-  EXPECT_TRUE(maps.count(1)) << "no frame tracked in a second map";
-  for (const TrackedFrame& f : tracker_->frames())
+  EXPECT_TRUE(maps.count(1) || Count(EventType::kMapMerge) == 1) << "no frame in a second map, and no merge";
+  for (const TrackedFrame& f : tracker_->frames()) {
     if (f.reason != "ok") EXPECT_EQ(f.map, -1) << "frame " << f.frame << " has a map but no pose (" << f.reason << ")";
+    if (f.map >= 0) EXPECT_FALSE(tracker_->atlas().maps()[f.map]->empty()) << "frame " << f.frame << " in a merged map";
+  }
 }
 
 }  // namespace

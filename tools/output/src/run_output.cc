@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "monotag/backend/marker_bundle_adjustment.h"
+#include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/core/version.h"
@@ -24,7 +25,8 @@ nlohmann::json CornersWorldJson(const Rigid3d& world_from_marker, double side_m)
 
 }  // namespace
 
-RunOutput::RunOutput(const std::string& out, bool force) : staged_(out, force) {}
+RunOutput::RunOutput(const std::string& out, bool force, const std::vector<std::string>& inputs)
+    : staged_(out, force, inputs) {}
 
 void RunOutput::WriteEffectiveConfig(const nlohmann::json& config) {
   nlohmann::json json = config;

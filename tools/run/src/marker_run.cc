@@ -23,7 +23,7 @@ struct MarkerFrame {
 void RunMarkerMode(const RunArgs& args, RunConfig config, Recording recording) {
   const Stopwatch total;
   const MarkerSetup setup = PrepareMarkerSetup(args, std::move(config), recording);
-  RunOutput output(args.out, args.force);
+  RunOutput output(args.out, args.force, RunInputs(args, recording));
   output.WriteEffectiveConfig(setup.config.ToJson());
   MarkerFrontEnd front_end(setup, output.path() + "/observations.jsonl");
   std::optional<Camera> camera;

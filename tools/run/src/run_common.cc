@@ -3,8 +3,13 @@
 #include <stdexcept>
 
 #include "monotag/core/errors.h"
+#include "monotag/frontend/recording.h"
 
 namespace monotag {
+
+std::vector<std::string> RunInputs(const RunArgs& args, const Recording& recording) {
+  return {args.input, args.calib, args.markers, args.config, recording.markers_path};
+}
 
 FrameRange FrameRangeOf(const std::string& text) {
   if (text.empty()) return {0, -1};

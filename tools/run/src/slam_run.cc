@@ -59,7 +59,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
     setup.emplace(PrepareMarkerSetup(args, std::move(config), recording));
     config = setup->config;
   }
-  RunOutput output(args.out, args.force);
+  RunOutput output(args.out, args.force, RunInputs(args, recording));
   output.WriteEffectiveConfig(config.ToJson());
   std::optional<MarkerFrontEnd> front_end;
   if (setup) front_end.emplace(*setup, output.path() + "/observations.jsonl");

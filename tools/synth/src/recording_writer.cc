@@ -8,6 +8,7 @@
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
+#include "monotag/core/staged_directory.h"
 #include "monotag/core/stopwatch.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/frontend/calibration_io.h"

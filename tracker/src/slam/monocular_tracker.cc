@@ -134,13 +134,16 @@ void MonocularTracker::ProcessPrepared(PreparedFrame prepared) {
     ScopedTimer timer(&timings_.initialization_s);
     TryInitialize(current, &record);
   }
+  // A merge at this frame's keyframe moved its map into the survivor (frames already kept
+  // were renamed by the merge; this one is kept only now).
+  if (record.map >= 0 && atlas_.maps()[record.map]->empty()) record.map = current_map_;
   record.metric_at_capture = record.map >= 0 && atlas_.maps()[record.map]->metric();
   if (!record.metric_at_capture) record.markers_without_metric_pose = current.markers;
   frames_.push_back(record);
 }
 
 void MonocularTracker::Emit(EventType type, const PreparedFrame& at, int map_index, std::string detail) {
-                            Emit(type, at.frame, at.timestamp_ns, map_index, std::move(detail));
+  Emit(type, at.frame, at.timestamp_ns, map_index, std::move(detail));
 }
 
 void MonocularTracker::Emit(EventType type, int64_t frame, TimestampNs timestamp_ns, int map_index,

@@ -20,19 +20,4 @@ void WriteFileAtomically(const std::string& path, const std::string& content);
 // `force`, in which case its contents are removed first.
 void PrepareOutputDirectory(const std::string& path, bool force);
 
-// Writes a new folder atomically: work happens in a sibling staging folder that the
-// caller fills, then Commit() swaps it into place (removing the old one under --force).
-// A staging folder left by an interrupted run keeps whatever had been written.
-class StagedDirectory {
- public:
-  StagedDirectory(const std::string& final_path, bool force);
-  const std::string& path() const { return staging_path_; }
-  void Commit();
-
- private:
-  std::string final_path_;
-  std::string staging_path_;
-  bool force_;
-};
-
 }  // namespace monotag

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "monotag/core/file_io.h"
+#include "monotag/core/staged_directory.h"
 #include "monotag/output/frame_log.h"
 #include "monotag/tracker/map_events.h"
 #include "monotag/tracker/publication.h"
@@ -24,8 +24,9 @@ struct RunDescription {
 
 class RunOutput {
  public:
-  // Throws IoError when `out` exists and `force` is not given.
-  RunOutput(const std::string& out, bool force);
+  // Throws IoError when `out` exists and `force` is not given, when another run writes it,
+  // or when it is, contains or lies inside one of the run's `inputs` (staged_directory.h).
+  RunOutput(const std::string& out, bool force, const std::vector<std::string>& inputs);
   // The staging folder: files written there appear in OUT at Commit().
   const std::string& path() const { return staged_.path(); }
 

@@ -7,6 +7,8 @@
 
 namespace monotag {
 
+struct Recording;
+
 struct RunArgs {
   std::string input;
   std::string out;
@@ -25,6 +27,9 @@ struct FrameRange {
   int64_t first = 0;
   int64_t end = -1;  // -1: to the end of the recording
 };
+
+// Every file or folder a run reads: an output may never be, contain or lie inside one.
+std::vector<std::string> RunInputs(const RunArgs& args, const Recording& recording);
 
 // "A:B", "A:" or ":B" (empty: every frame). Throws ConfigError.
 FrameRange FrameRangeOf(const std::string& text);
