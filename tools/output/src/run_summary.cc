@@ -27,7 +27,7 @@ std::string NoPoseBecause(const std::map<std::string, int>& invalid_reasons, con
 }  // namespace
 
 nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, const Publication& publication) {
-  std::map<std::string, int> invalid_reasons, valid_by_source, valid_per_map, event_counts;
+  std::map<std::string, int> invalid_reasons, valid_by_source, valid_per_map, event_counts, recovered;
   int valid = 0, recovered_later = 0, frames_with_admitted = 0, valid_after_first_marker = 0;
   int64_t first_admitted_frame = -1;
   for (const FrameRecord& r : log.records()) {
@@ -43,6 +43,7 @@ nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, co
     ++valid_by_source[c.source];
     ++valid_per_map[c.map_id];
     recovered_later += c.metric_recovered_later;
+    if (c.recovered) ++recovered[c.recovered->method];
     valid_after_first_marker += first_admitted_frame >= 0;
   }
   for (const MapEvent& e : publication.events) ++event_counts[EventTypeName(e.type)];
@@ -71,6 +72,7 @@ nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, co
                             {"valid_fraction", valid / n},
                             {"valid_fraction_by_source", by_source},
                             {"metric_recovered_later", recovered_later},
+                            {"recovered_frames", recovered},
                             {"invalid_reasons", invalid_reasons},
                             {"vetoed_frames", invalid_reasons.count("subset_switch_veto") ? invalid_reasons.at("subset_switch_veto") : 0},
                             {"maps", maps},
