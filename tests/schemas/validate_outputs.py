@@ -88,7 +88,7 @@ def main():
         run(monotag, "run", rec, "--mode", mode, "--out", out)
         outputs.append(out)
     aruco = os.path.join(source, "data", "aruco_single")
-    for mode in ("full", "markers"):
+    for mode in ("full", "orb", "markers"):
         out = os.path.join(work, f"aruco_{mode}")
         run(monotag, "run", os.path.join(aruco, "video.avi"), "--calib", os.path.join(aruco, "intrinsics.yml"),
             "--markers", os.path.join(aruco, "markers.json"), "--mode", mode, "--out", out)
