@@ -1,6 +1,9 @@
 #include "monotag/frontend/marker_config.h"
 
 #include <algorithm>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -22,20 +25,46 @@ nlohmann::json ParseJsonFile(const std::string& path) {
   }
 }
 
-// [0, 1, "4-7"] -> {0, 1, 4, 5, 6, 7}
-std::vector<int> ParseIds(const nlohmann::json& json, const std::string& where) {
+// A whole number written in full (no sign other than '-', no trailing text), or nullopt.
+std::optional<int64_t> WholeNumber(const std::string& text) {
+  if (text.empty() || text.size() > 18) return std::nullopt;
+  size_t used = 0;
+  try {
+    const long long value = std::stoll(text, &used);
+    if (used != text.size()) return std::nullopt;
+    return value;
+  } catch (const std::logic_error&) {
+    return std::nullopt;
+  }
+}
+
+// [0, 1, "4-7"] -> {0, 1, 4, 5, 6, 7}. Every id and range is checked against the
+// dictionary before a range is expanded.
+std::vector<int> ParseIds(const nlohmann::json& json, const std::string& where, const std::string& dictionary,
+                          int dictionary_size) {
   if (!json.is_array()) throw ConfigError(where + ": expected an array of ids or \"a-b\" ranges");
+  const auto in_dictionary = [&](int64_t id, const std::string& as_written) {
+    if (id < 0 || id >= dictionary_size)
+      throw ConfigError(where + ": id " + as_written + " is not in " + dictionary + " (0.." +
+                        std::to_string(dictionary_size - 1) + ")");
+  };
   std::vector<int> ids;
   for (const auto& item : json) {
     if (item.is_number_integer()) {
-      ids.push_back(item.get<int>());
+      const bool fits = item.is_number_unsigned() ? item.get<uint64_t>() <= static_cast<uint64_t>(INT64_MAX) : true;
+      const int64_t id = fits ? item.get<int64_t>() : -1;
+      in_dictionary(id, item.dump());
+      ids.push_back(static_cast<int>(id));
     } else if (item.is_string()) {
       const std::string text = item.get<std::string>();
-      int first = 0, last = 0;
-      char extra = 0;
-      if (std::sscanf(text.c_str(), "%d-%d%c", &first, &last, &extra) != 2 || last < first)
-        throw ConfigError(where + ": bad id range '" + text + "'");
-      for (int id = first; id <= last; ++id) ids.push_back(id);
+      const size_t dash = text.find('-', 1);
+      const std::optional<int64_t> first = dash == std::string::npos ? std::nullopt : WholeNumber(text.substr(0, dash));
+      const std::optional<int64_t> last = dash == std::string::npos ? std::nullopt : WholeNumber(text.substr(dash + 1));
+      if (!first || !last || *last < *first)
+        throw ConfigError(where + ": bad id range '" + text + "' (expected \"a-b\" with a <= b)");
+      in_dictionary(*first, std::to_string(*first));
+      in_dictionary(*last, std::to_string(*last));
+      for (int64_t id = *first; id <= *last; ++id) ids.push_back(static_cast<int>(id));
     } else {
       throw ConfigError(where + ": ids must be integers or \"a-b\" ranges");
     }
@@ -129,7 +158,7 @@ MarkerConfig ParseMarkerConfig(const nlohmann::json& json, const std::string& ba
       const nlohmann::json* ids = af.Child("ids");
       af.Finish();
       if (!ids) throw ConfigError(where + ": needs 'ids'");
-      for (int id : ParseIds(*ids, where + ".ids")) {
+      for (int id : ParseIds(*ids, where + ".ids", config.dictionary, dictionary_size)) {
         claim(id, side_m, where);
         config.anchor_side_m[id] = side_m;
       }
@@ -152,7 +181,7 @@ MarkerConfig ParseMarkerConfig(const nlohmann::json& json, const std::string& ba
       RigidMarkerGroup group = ReadLayout(layout_path.string(), where);
       group.name = group_name;
       if (ids) {
-        std::vector<int> declared = ParseIds(*ids, where + ".ids");
+        std::vector<int> declared = ParseIds(*ids, where + ".ids", config.dictionary, dictionary_size);
         std::vector<int> in_layout;
         for (const auto& m : group.markers) in_layout.push_back(m.id);
         std::sort(declared.begin(), declared.end());

@@ -70,3 +70,24 @@ TEST(MarkerConfig, ErrorsNameTheEntry) {
 
 }  // namespace
 }  // namespace monotag
+
+namespace monotag {
+namespace {
+
+// Ids and ranges beyond the dictionary are refused before a range is expanded: "0-2147483647"
+// looped forever, [4294967296] became id 0, "0-4294967296" became 0-0, "0-100000000"
+// allocated 400 MB first (issue 21, defect 5).
+TEST(MarkerConfig, IdsBeyondTheDictionaryAreRefusedBeforeExpansion) {
+  const auto with_ids = [](const std::string& ids) {
+    return ConfigError(R"({"dictionary":"DICT_4X4_50","anchors":[{"ids":)" + ids + R"(,"side_m":0.048}]})");
+  };
+  for (const std::string ids : {R"(["0-2147483647"])", "[4294967296]", R"(["0-4294967296"])", R"(["0-100000000"])",
+                                "[50]", "[-1]", "[18446744073709551615]"})
+    EXPECT_NE(with_ids(ids).find("is not in DICT_4X4_50 (0..49)"), std::string::npos) << ids << ": " << with_ids(ids);
+  for (const std::string ids : {R"(["3-1"])", R"(["4-"])", R"(["a-b"])", R"(["1-2x"])", R"(["99999999999999999999-1"])"})
+    EXPECT_NE(with_ids(ids).find("bad id range"), std::string::npos) << ids << ": " << with_ids(ids);
+  EXPECT_EQ(with_ids(R"([0, "4-7", "49-49"])"), "no error");
+}
+
+}  // namespace
+}  // namespace monotag
