@@ -21,6 +21,8 @@ bool ParseDecimalSecondsToNs(const std::string& text, TimestampNs* t_ns) {
       fraction = (fraction + "000000000").substr(0, 9);
       fraction_ns = std::stoll(fraction);
     }
+    // Beyond about 292 years int64 nanoseconds overflow (undefined behaviour): refused.
+    if (seconds > kMaxTimestampSeconds || seconds < -kMaxTimestampSeconds) return false;
     const bool negative = !integral.empty() && integral[0] == '-';
     *t_ns = seconds * kNanosecondsPerSecond + (negative ? -fraction_ns : fraction_ns);
     return true;

@@ -26,7 +26,8 @@ Trajectory ReadTumTrajectory(const std::string& path) {
       throw IoError(LineContext(path, line_number) + ": expected 8 TUM fields");
     StampedPose pose;
     if (!ParseDecimalSecondsToNs(stamp, &pose.timestamp_ns))
-      throw IoError(LineContext(path, line_number) + ": bad timestamp '" + stamp + "'");
+      throw IoError(LineContext(path, line_number) + ": bad timestamp '" + stamp + "' (expected seconds, at most " +
+                    std::to_string(kMaxTimestampSeconds) + ")");
     const Eigen::Quaterniond q(qw, qx, qy, qz);
     if (std::abs(q.norm() - 1.0) > 1e-3)
       throw IoError(LineContext(path, line_number) + ": quaternion is not unit-norm");

@@ -55,7 +55,8 @@ std::vector<TimestampNs> ReadTimestampsFile(const std::string& path) {
     TimestampNs t_ns;
     if (!ParseDecimalSecondsToNs(tokens.back(), &t_ns))
       throw IoError("timestamps '" + path + "' line " + std::to_string(line_number) +
-                    ": bad timestamp '" + tokens.back() + "'");
+                    ": bad timestamp '" + tokens.back() + "' (expected seconds, at most " +
+                    std::to_string(kMaxTimestampSeconds) + ")");
     stamps.push_back(t_ns);
   });
   return stamps;

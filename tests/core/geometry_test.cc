@@ -157,6 +157,20 @@ TEST(Time, SecondsRoundTripToNanoseconds) {
   EXPECT_DOUBLE_EQ(NsToSeconds(1500000000), 1.5);
 }
 
+// Seconds whose nanoseconds overflow int64 are refused (1e12 s was written as 3875820019.68:
+// undefined behaviour, issue 21 defect 6); the largest representable ones still parse.
+TEST(Time, TimestampsBeyondTheRangeAreRefused) {
+  TimestampNs t = 0;
+  EXPECT_TRUE(ParseDecimalSecondsToNs("1403715274.312143104", &t));
+  EXPECT_EQ(t, 1403715274312143104LL);
+  EXPECT_TRUE(ParseDecimalSecondsToNs("9223372035.5", &t));
+  EXPECT_EQ(t, 9223372035500000000LL);
+  EXPECT_FALSE(ParseDecimalSecondsToNs("1000000000000", &t));
+  EXPECT_FALSE(ParseDecimalSecondsToNs("9223372037", &t));
+  EXPECT_FALSE(ParseDecimalSecondsToNs("-9223372037.1", &t));
+  EXPECT_FALSE(ParseDecimalSecondsToNs("1403715274312143104", &t));  // nanoseconds in a seconds column
+}
+
 }  // namespace
 }  // namespace monotag
 

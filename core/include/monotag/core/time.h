@@ -18,8 +18,12 @@ inline TimestampNs SecondsToNs(double t_s) {
   return static_cast<TimestampNs>(std::llround(t_s * 1e9));
 }
 
+// The largest whole number of seconds whose nanoseconds fit in TimestampNs (~292 years).
+constexpr long long kMaxTimestampSeconds = 9'223'372'035LL;
+
 // Parses decimal seconds ("1403715274.312143104") to ns without going through double, so
-// 19-digit timestamps keep every nanosecond. False on malformed text.
+// 19-digit timestamps keep every nanosecond. False on malformed text and on values beyond
+// ±kMaxTimestampSeconds.
 bool ParseDecimalSecondsToNs(const std::string& text, TimestampNs* t_ns);
 
 }  // namespace monotag
