@@ -61,6 +61,10 @@ monotag_add_test(tracker_test
     tracker/monocular_tracker_test.cc
   LIBS monotag::tracker monotag::plugins monotag::synth)
 
+monotag_add_test(faults_test
+  SOURCES faults/reader_fuzz_test.cc
+  LIBS monotag::eval monotag::frontend monotag::run opencv_core opencv_imgcodecs)
+
 # Every output file of every mode against docs/schemas (Debian's python3-jsonschema; the
 # system interpreter, not one a user put first on PATH).
 find_program(MONOTAG_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)

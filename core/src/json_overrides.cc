@@ -15,6 +15,8 @@ void ApplyOverride(nlohmann::json* config, const std::string& assignment) {
     value = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error&) {
     value = text;
+  } catch (const nlohmann::json::out_of_range&) {
+    throw ConfigError("--set '" + assignment + "': the value is out of range");
   }
   nlohmann::json* node = config;
   size_t start = 0;

@@ -20,7 +20,7 @@ namespace {
 nlohmann::json ParseJsonFile(const std::string& path) {
   try {
     return nlohmann::json::parse(ReadTextFile(path));
-  } catch (const nlohmann::json::parse_error& error) {
+  } catch (const nlohmann::json::exception& error) {
     throw ConfigError("'" + path + "' is not valid JSON: " + error.what());
   }
 }

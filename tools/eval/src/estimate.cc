@@ -21,7 +21,7 @@ Estimate ReadFramesJsonl(const std::string& path) {
     nlohmann::json record;
     try {
       record = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& error) {
+    } catch (const nlohmann::json::exception& error) {
       throw IoError(where + ": invalid JSON: " + error.what());
     }
     ++estimate.total_frames;
