@@ -5,6 +5,9 @@
 
 #include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
+#include "monotag/core/logging.h"
+
+#include <spdlog/spdlog.h>
 
 namespace monotag {
 namespace {
@@ -202,6 +205,17 @@ Camera Camera::ScaledTo(int width, int height) const {
   scaled[2] = (scaled[2] + 0.5) * sx - 0.5;
   scaled[3] = (scaled[3] + 0.5) * sy - 0.5;
   return Camera(model_, width, height, scaled);
+}
+
+Camera Camera::ForImageSize(int width, int height, bool allow_scaling) const {
+  if (width == width_ && height == height_) return *this;
+  const std::string sizes = "the calibration is for " + std::to_string(width_) + "x" + std::to_string(height_) +
+                            " images but the recording's are " + std::to_string(width) + "x" + std::to_string(height);
+  if (!allow_scaling)
+    throw ConfigError(sizes + ": use the calibration made for this resolution, or pass --calib-scale to scale it");
+  Camera scaled = ScaledTo(width, height);
+  Log()->warn("{}: scaled by {:.4f} as --calib-scale asks", sizes, static_cast<double>(width) / width_);
+  return scaled;
 }
 
 }  // namespace monotag

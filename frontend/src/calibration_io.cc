@@ -1,11 +1,15 @@
 #include "monotag/frontend/calibration_io.h"
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
+#include "monotag/core/logging.h"
+
+#include <spdlog/spdlog.h>
 
 namespace monotag {
 namespace {
@@ -14,10 +18,35 @@ std::string Where(const std::string& path, const std::string& field) {
   return "calibration '" + path + "': field '" + field + "'";
 }
 
+// A 3x3 camera matrix [fx s cx; 0 fy cy; 0 0 1]: the camera models have no skew, and a
+// matrix that is not normalised would be read with the wrong focal length.
+void CheckCameraMatrix(const std::string& path, const std::vector<double>& k, const std::string& field) {
+  if (k.size() != 9) throw ConfigError(Where(path, field) + ": expected a 3x3 matrix");
+  if (k[1] != 0.0)
+    throw ConfigError(Where(path, field) + ": skew " + std::to_string(k[1]) +
+                      " is not supported (the element at row 0, column 1 must be 0)");
+  if (k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0)
+    throw ConfigError(Where(path, field) + ": expected [fx 0 cx; 0 fy cy; 0 0 1], got the rows [" +
+                      std::to_string(k[3]) + " ...] and [" + std::to_string(k[6]) + " " + std::to_string(k[7]) +
+                      " " + std::to_string(k[8]) + "]");
+}
+
+// A principal point outside the image is a calibration for another image or a typo.
+void CheckPrincipalPoint(const std::string& path, int width, int height, double cx, double cy) {
+  if (cx < 0.0 || cx > width || cy < 0.0 || cy > height)
+    throw ConfigError("calibration '" + path + "': principal point (" + std::to_string(cx) + ", " +
+                      std::to_string(cy) + ") lies outside the " + std::to_string(width) + "x" +
+                      std::to_string(height) + " image");
+  if (std::abs(cx - 0.5 * width) > 0.2 * width || std::abs(cy - 0.5 * height) > 0.2 * height)
+    Log()->warn("calibration '{}': principal point ({:.1f}, {:.1f}) is far from the centre of the {}x{} image",
+                path, cx, cy, width, height);
+}
+
 // Distortion coefficients in OpenCV order -> our parameter vector for `model`.
 Camera MakeCamera(const std::string& path, CameraModelType model, int width, int height,
                   double fx, double fy, double cx, double cy, std::vector<double> dist,
                   const std::string& dist_field) {
+  CheckPrincipalPoint(path, width, height, cx, cy);
   std::vector<double> params = {fx, fy, cx, cy};
   switch (model) {
     case CameraModelType::kPinhole:
@@ -107,7 +136,7 @@ Camera ReadOpenCvYaml(const cv::FileStorage& fs, const std::string& path) {
   const int width = ReadInt(fs["image_width"], path, "image_width");
   const int height = ReadInt(fs["image_height"], path, "image_height");
   const std::vector<double> k = ReadNumbers(fs["camera_matrix"], path, "camera_matrix");
-  if (k.size() != 9) throw ConfigError(Where(path, "camera_matrix") + ": expected a 3x3 matrix");
+  CheckCameraMatrix(path, k, "camera_matrix");
   std::vector<double> dist;
   if (!fs["distortion_coefficients"].empty())
     dist = ReadNumbers(fs["distortion_coefficients"], path, "distortion_coefficients");
@@ -125,7 +154,7 @@ Camera ReadJsonCalibration(const std::string& path) {
   nlohmann::json json;
   try {
     json = nlohmann::json::parse(ReadTextFile(path));
-  } catch (const nlohmann::json::parse_error& error) {
+  } catch (const nlohmann::json::exception& error) {
     throw ConfigError("calibration '" + path + "': invalid JSON: " + error.what());
   }
   auto numbers = [&](const char* field) {
@@ -147,7 +176,7 @@ Camera ReadJsonCalibration(const std::string& path) {
   const std::vector<double> size = numbers("image_size");
   if (size.size() != 2) throw ConfigError(Where(path, "image_size") + ": expected [w, h]");
   const std::vector<double> k = numbers("camera_matrix");
-  if (k.size() != 9) throw ConfigError(Where(path, "camera_matrix") + ": expected a 3x3 matrix");
+  CheckCameraMatrix(path, k, "camera_matrix");
   std::vector<double> dist;
   if (json.contains("dist_coeffs")) dist = numbers("dist_coeffs");
   std::string model_name = dist.empty() ? "pinhole" : "radtan";
@@ -172,12 +201,16 @@ Camera ReadCalibration(const std::string& path) {
     if (!fs.open(path, cv::FileStorage::READ)) throw IoError("cannot read calibration '" + path + "'");
   } catch (const cv::Exception& error) {
     throw ConfigError("calibration '" + path + "' is not valid OpenCV YAML: " + error.msg);
+  } catch (const std::length_error& error) {  // OpenCV's parser on some damaged files
+    throw ConfigError("calibration '" + path + "' is not valid OpenCV YAML (" + error.what() + ")");
   }
   try {
     if (!fs["intrinsics"].empty() && fs["camera_matrix"].empty()) return ReadEurocSensorYaml(fs, path);
     return ReadOpenCvYaml(fs, path);
   } catch (const cv::Exception& error) {
     throw ConfigError("calibration '" + path + "': " + error.msg);
+  } catch (const std::length_error& error) {
+    throw ConfigError("calibration '" + path + "' is not valid OpenCV YAML (" + error.what() + ")");
   }
 }
 

@@ -1,14 +1,30 @@
 #include "image_convert.h"
 
 #include <cstring>
+#include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace monotag {
 
-bool ImageFromMat(const cv::Mat& input, bool grayscale, Image* image) {
+namespace {
+
+int SignificantBits(const cv::Mat& mat) {
+  double max_value = 0.0;
+  cv::minMaxLoc(mat.reshape(1), nullptr, &max_value);
+  for (const int bits : {10, 12, 14})
+    if (max_value < (1 << bits)) return bits;
+  return 16;
+}
+
+}  // namespace
+
+bool ImageFromMat(const cv::Mat& input, bool grayscale, SixteenBitDepth* depth, Image* image) {
   cv::Mat mat = input;
   if (mat.depth() == CV_16U) {
-    mat.convertTo(mat, CV_8U, 1.0 / 256.0);
+    if (depth->significant_bits == 0 && cv::countNonZero(mat.reshape(1)) > 0)
+      depth->significant_bits = SignificantBits(mat);
+    const int bits = depth->significant_bits == 0 ? 16 : depth->significant_bits;
+    mat.convertTo(mat, CV_8U, 1.0 / (1 << (bits - 8)));
   } else if (mat.depth() != CV_8U) {
     return false;
   }

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <set>
 #include <sstream>
 
 #include "image_convert.h"
@@ -19,6 +20,16 @@
 namespace monotag {
 namespace fs = std::filesystem;
 namespace {
+
+std::string FileKindName(const fs::file_status& status) {
+  switch (status.type()) {
+    case fs::file_type::fifo: return "a pipe";
+    case fs::file_type::character: return "a character device";
+    case fs::file_type::block: return "a block device";
+    case fs::file_type::socket: return "a socket";
+    default: return "not a regular file or folder";
+  }
+}
 
 bool IsImageFile(const fs::path& path) {
   std::string ext = path.extension().string();
@@ -100,6 +111,13 @@ Clock MakeClock(const FrameSourceOptions& options, const std::string& default_ti
   return Clock({}, "", fps);
 }
 
+void WarnOnceAboutDepth(const std::string& source, SixteenBitDepth* depth, bool* warned) {
+  if (*warned || depth->significant_bits == 0 || depth->significant_bits == 16) return;
+  *warned = true;
+  Log()->warn("{}: 16-bit images with values below {}: read as {}-bit data", source,
+              1 << depth->significant_bits, depth->significant_bits);
+}
+
 // Enforces what every source guarantees: one image size, strictly increasing timestamps.
 class FrameChecks {
  public:
@@ -151,8 +169,9 @@ class ImageListSource : public FrameSource {
     frame->index = next_;
     frame->origin = file;
     frame->timestamp_ns = clock_.At(next_);
-    if (!ImageFromMat(mat, grayscale_, &frame->image))
+    if (!ImageFromMat(mat, grayscale_, &depth_, &frame->image))
       throw IoError("image '" + file + "' has an unsupported pixel format");
+    WarnOnceAboutDepth(description_, &depth_, &depth_warned_);
     checks_.Check(*frame, clock_.origin());
     ++next_;
     return true;
@@ -166,6 +185,8 @@ class ImageListSource : public FrameSource {
   bool grayscale_;
   std::string description_;
   FrameChecks checks_;
+  SixteenBitDepth depth_;
+  bool depth_warned_ = false;
   int64_t next_ = 0;
 };
 
@@ -182,13 +203,17 @@ class VideoSource : public FrameSource {
 
   bool Next(RecordingFrame* frame) override {
     cv::Mat mat;
-    if (!capture_.read(mat) || mat.empty()) return false;
+    if (!capture_.read(mat) || mat.empty()) {
+      WarnIfShort();
+      return false;
+    }
     frame->index = next_;
     frame->origin = path_ + "#" + std::to_string(next_);
     frame->timestamp_ns = clock_->At(next_);
-    if (!ImageFromMat(mat, grayscale_, &frame->image))
+    if (!ImageFromMat(mat, grayscale_, &depth_, &frame->image))
       throw IoError("video '" + path_ + "' frame " + std::to_string(next_) +
                     " has an unsupported pixel format");
+    WarnOnceAboutDepth(description(), &depth_, &depth_warned_);
     checks_.Check(*frame, clock_->origin());
     ++next_;
     return true;
@@ -197,13 +222,27 @@ class VideoSource : public FrameSource {
   std::string description() const override { return "video '" + path_ + "'"; }
 
  private:
+  // The container's frame count is an estimate for some codecs: a shortfall of more than
+  // 2 % (and more than one frame) means a damaged or truncated file.
+  void WarnIfShort() {
+    if (warned_ || frame_count_ <= 0) return;
+    warned_ = true;
+    const int64_t missing = frame_count_ - next_;
+    if (missing > 1 && missing > frame_count_ / 50)
+      Log()->warn("video '{}' ended after {} frames but its container declares {}: the file may be truncated or damaged",
+                  path_, next_, frame_count_);
+  }
+
   std::string path_;
   cv::VideoCapture capture_;
   std::unique_ptr<Clock> clock_;
   bool grayscale_ = true;
   int64_t frame_count_ = -1;
   FrameChecks checks_;
+  SixteenBitDepth depth_;
+  bool depth_warned_ = false;
   int64_t next_ = 0;
+  bool warned_ = false;
 };
 
 // EuRoC cam folder: data.csv (`#timestamp [ns],filename`) and data/.
@@ -243,8 +282,12 @@ std::optional<fs::path> FindEurocCamDir(const fs::path& dir) {
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path,
                                              const FrameSourceOptions& options) {
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw IoError("input '" + path + "' does not exist");
-  if (fs::is_regular_file(path, ec)) {
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw IoError("input '" + path + "' does not exist");
+  if (!fs::is_regular_file(status) && !fs::is_directory(status))
+    throw IoError("input '" + path + "' is " + FileKindName(status) +
+                  ": MonoTag reads a video file, an image, an image folder, a EuRoC folder or a recording folder");
+  if (fs::is_regular_file(status)) {
     if (IsImageFile(path)) {
       // A single image has no timing to speak of: timestamp 0, no warning.
       return std::make_unique<ImageListSource>(std::vector<std::string>{path}, Clock({}, "", 1.0), options.grayscale,
@@ -271,8 +314,16 @@ Recording OpenRecording(const std::string& path, const FrameSourceOptions& optio
     nlohmann::json json;
     try {
       json = nlohmann::json::parse(ReadTextFile(manifest.string()));
-    } catch (const nlohmann::json::parse_error& error) {
+    } catch (const nlohmann::json::exception& error) {
       throw ConfigError("'" + manifest.string() + "' is not valid JSON: " + error.what());
+    }
+    if (!json.is_object()) throw ConfigError("'" + manifest.string() + "' must hold a JSON object");
+    // A misspelt key ("timestamp", "calib") would silently fall back to a default.
+    static const std::set<std::string> kKeys = {"schema", "video", "timestamps", "camera", "markers", "fps", "synthetic"};
+    for (const auto& item : json.items()) {
+      if (!kKeys.count(item.key()))
+        throw ConfigError("'" + manifest.string() + "': unknown key '" + item.key() +
+                          "' (known: schema, video, timestamps, camera, markers, fps, synthetic)");
     }
     const auto field = [&](const char* name) -> std::string {
       if (!json.contains(name)) return "";

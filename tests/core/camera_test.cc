@@ -154,6 +154,22 @@ TEST(Camera, ScalesToSameAspectAndRefusesOthers) {
   EXPECT_THROW(camera.ScaledTo(1280, 720), ConfigError);
 }
 
+// A calibration for another resolution is more often the wrong file than a resized video:
+// scaled only when asked.
+TEST(Camera, AnotherResolutionIsScaledOnlyWhenAsked) {
+  const Camera camera(CameraModelType::kPinhole, 320, 240, {250, 250, 159.5, 119.5});
+  EXPECT_EQ(camera.ForImageSize(320, 240, false).params(), camera.params());
+  try {
+    camera.ForImageSize(640, 480, false);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("320x240"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("640x480"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("--calib-scale"), std::string::npos) << error.what();
+  }
+  EXPECT_DOUBLE_EQ(camera.ForImageSize(640, 480, true).fx(), 500.0);
+}
+
 TEST(Camera, RejectsBadParameters) {
   EXPECT_THROW(Camera(CameraModelType::kRadTan, 640, 480, {1, 1, 1, 1}), ConfigError);
   EXPECT_THROW(Camera(CameraModelType::kPinhole, 640, 480, {-1, 1, 1, 1}), ConfigError);

@@ -51,5 +51,34 @@ TEST(Trajectory, MalformedLineNamesFileAndLine) {
   }
 }
 
+std::string ReadError(const std::string& name, const std::string& content) {
+  const std::string path = TempPath(name);
+  WriteFileAtomically(path, content);
+  try {
+    ReadTrajectory(path);
+  } catch (const IoError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+// A comma-separated TUM file used to be read as EuRoC with its columns shifted.
+TEST(Trajectory, CommaSeparatedTumIsNotReadAsEuroc) {
+  const std::string message = ReadError("comma.tum", "0.5,1,2,3,0,0,0,1\n");
+  EXPECT_NE(message.find("not integer nanoseconds"), std::string::npos) << message;
+}
+
+TEST(Trajectory, EurocQuaternionsMustBeUnitNorm) {
+  const std::string message = ReadError("notunit.csv", "1000,1,2,3,2,0,0,0\n");
+  EXPECT_NE(message.find("not unit-norm"), std::string::npos) << message;
+  EXPECT_NE(ReadError("short.csv", "1000,1,2,3\n").find("got 4 fields"), std::string::npos);
+  EXPECT_NE(ReadError("word.csv", "1000,1,x,3,1,0,0,0\n").find("'x' is not a number"), std::string::npos);
+}
+
+TEST(Trajectory, TumQuaternionOfNanIsRefused) {
+  // NaN compares false with everything: a plain "> tolerance" test would let it through.
+  EXPECT_NE(ReadError("nan.tum", "0.0 0 0 0 0 0 0 nan\n").find("line 1"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace monotag

@@ -84,6 +84,16 @@ TEST(Cli, ABadValueNamesTheKeyTheValueAndTheRange) {
             2);
   EXPECT_NE(printed.find("admission.min_contrast must be in [0, 255], got 300"), std::string::npos) << printed;
   EXPECT_FALSE(fs::exists(out));
+  // An integer key used to take 2.5 as 2.
+  EXPECT_EQ(MonotagOutput("run " + rec.string() + " --out " + out.string() + " --set tracker.keyframe_min_inliers=2.5",
+                          &printed),
+            2);
+  EXPECT_NE(printed.find("tracker.keyframe_min_inliers must be a whole number, got 2.5"), std::string::npos) << printed;
+  EXPECT_EQ(MonotagOutput("run " + rec.string() + " --out " + out.string() + " --set tracker.orb_features=1e20",
+                          &printed),
+            2);
+  EXPECT_NE(printed.find("tracker.orb_features is out of range"), std::string::npos) << printed;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(Cli, AnEffectiveConfigReadsBackAsAProfile) {

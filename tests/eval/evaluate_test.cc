@@ -13,7 +13,6 @@
 namespace monotag::eval {
 namespace {
 
-
 // 8 poses per revolution on a 1 m circle at 10 Hz: alternate offsets cancel in alignment.
 Trajectory CircleReference(int n) {
   Trajectory reference;
@@ -122,7 +121,10 @@ TEST(Evaluate, ReadsFramesJsonlWithInvalidRecords) {
   EXPECT_EQ(estimate.total_frames, 10);
   ASSERT_EQ(estimate.poses.size(), 7u);
   EXPECT_EQ(estimate.poses[0].frame, 3);
-  const EvalReport report = Evaluate(estimate, reference, {});
+  EvalOptions options;
+  options.min_associated_poses = 7;
+  const EvalReport report = Evaluate(estimate, reference, options);
+  EXPECT_EQ(report.associated_poses, 7);
   EXPECT_NEAR(report.maps[0].coverage, 0.7, 1e-12);
   EXPECT_LT(report.maps[0].ate_rmse_m, 1e-9);
 
@@ -135,6 +137,51 @@ TEST(Evaluate, NothingAssociatedIsAnError) {
   Estimate estimate;
   estimate.poses.push_back(Pose(0, {99'000'000'000LL, Rigid3d()}, "m", Rigid3d()));
   EXPECT_THROW(Evaluate(estimate, reference, {}), RunError);
+}
+
+std::string EvaluationError(const Estimate& estimate, const Trajectory& reference, const EvalOptions& options) {
+  try {
+    Evaluate(estimate, reference, options);
+  } catch (const Error& error) {
+    return error.what();
+  }
+  return "";
+}
+
+// One pose aligns onto its reference exactly: a score from it would read ATE 0.
+TEST(Evaluate, TooFewAssociatedPosesMakeNoScore) {
+  const Trajectory reference = CircleReference(20);
+  Estimate estimate;
+  estimate.poses.push_back(Pose(0, reference[3], "m", Rigid3d()));
+  const std::string message = EvaluationError(estimate, reference, {});
+  EXPECT_NE(message.find("only 1 of 1 estimated poses"), std::string::npos) << message;
+  EXPECT_NE(message.find("at least 10"), std::string::npos) << message;
+}
+
+TEST(Evaluate, NanosecondsAgainstSecondsAreNamedAsAUnitMismatch) {
+  const Trajectory reference = CircleReference(20);
+  Estimate estimate;
+  for (int i = 0; i < 20; ++i) {
+    StampedPose in_wrong_unit = reference[i];
+    in_wrong_unit.timestamp_ns *= 1'000'000'000LL;  // seconds written where nanoseconds belong
+    estimate.poses.push_back(Pose(i, in_wrong_unit, "m", reference[i].world_from_body));
+  }
+  const std::string message = EvaluationError(estimate, reference, {});
+  EXPECT_NE(message.find("only 1 of 20"), std::string::npos) << message;
+  EXPECT_NE(message.find("factor of 1e+09"), std::string::npos) << message;
+  EXPECT_NE(message.find("time units differ"), std::string::npos) << message;
+}
+
+TEST(Evaluate, NonPositiveToleranceOrRpeIntervalIsAConfigError) {
+  const Trajectory reference = CircleReference(20);
+  Estimate estimate;
+  for (int i = 0; i < 20; ++i) estimate.poses.push_back(Pose(i, reference[i], "m", reference[i].world_from_body));
+  EvalOptions options;
+  options.rpe_delta_s = 0.0;
+  EXPECT_THROW(Evaluate(estimate, reference, options), ConfigError);
+  options = {};
+  options.association_tolerance_s = -1.0;
+  EXPECT_THROW(Evaluate(estimate, reference, options), ConfigError);
 }
 
 }  // namespace

@@ -69,5 +69,35 @@ TEST(CalibrationIo, MissingFieldIsNamed) {
   EXPECT_THROW(ReadCalibration(bad_model), ConfigError);
 }
 
+std::string CalibrationError(const std::string& name, const std::string& json) {
+  const std::string path = Temp(name);
+  WriteFileAtomically(path, json);
+  try {
+    ReadCalibration(path);
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+// Skew and an unnormalised matrix used to be ignored: fx, fy, cx, cy were read as if the
+// matrix were [fx 0 cx; 0 fy cy; 0 0 1].
+TEST(CalibrationIo, SkewAndUnnormalisedMatricesAreRefused) {
+  const std::string skew = CalibrationError("skew.json", R"({"image_size":[640,480],"camera_matrix":[500,3,320,0,500,240,0,0,1]})");
+  EXPECT_NE(skew.find("skew"), std::string::npos) << skew;
+  const std::string scaled = CalibrationError("k22.json", R"({"image_size":[640,480],"camera_matrix":[1000,0,640,0,1000,480,0,0,2]})");
+  EXPECT_NE(scaled.find("expected [fx 0 cx; 0 fy cy; 0 0 1]"), std::string::npos) << scaled;
+  const std::string yaml = Temp("skew.yaml");
+  WriteFileAtomically(yaml, "%YAML:1.0\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n  rows: 3\n"
+                            "  cols: 3\n  dt: d\n  data: [500, 0.5, 320, 0, 500, 240, 0, 0, 1]\n");
+  EXPECT_THROW(ReadCalibration(yaml), ConfigError);
+}
+
+TEST(CalibrationIo, APrincipalPointOutsideTheImageIsRefused) {
+  const std::string outside = CalibrationError("pp.json", R"({"image_size":[640,480],"camera_matrix":[500,0,3200,0,500,240,0,0,1]})");
+  EXPECT_NE(outside.find("lies outside the 640x480 image"), std::string::npos) << outside;
+  EXPECT_EQ(CalibrationError("pp_ok.json", R"({"image_size":[640,480],"camera_matrix":[500,0,330,0,500,230,0,0,1]})"), "");
+}
+
 }  // namespace
 }  // namespace monotag

@@ -141,6 +141,42 @@ TEST(Recording, RecordingFolderManifest) {
 
   WriteFileAtomically((dir / "recording.json").string(), R"({"schema":"monotag.recording/1"})");
   EXPECT_THROW(OpenRecording(dir.string(), {}), ConfigError);
+  // A misspelt key would silently fall back to a default.
+  WriteFileAtomically((dir / "recording.json").string(),
+                      R"({"schema":"monotag.recording/1","video":"images/","timestamp":"t.txt"})");
+  try {
+    OpenRecording(dir.string(), {});
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("unknown key 'timestamp'"), std::string::npos) << error.what();
+  }
+}
+
+TEST(Recording, DevicesAndPipesAreRefusedWithTheirKind) {
+  try {
+    OpenFrameSource("/dev/null", {});
+    FAIL() << "expected an IoError";
+  } catch (const IoError& error) {
+    EXPECT_NE(std::string(error.what()).find("is a character device"), std::string::npos) << error.what();
+  }
+}
+
+// 12-bit data in 16-bit files divided by 256 left images almost black (values 0-15).
+TEST(Recording, TwelveBitDataInSixteenBitImagesKeepsItsContrast) {
+  const fs::path dir = fs::temp_directory_path() / "monotag_rec_12bit";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (int i = 0; i < 2; ++i) {
+    cv::Mat image(8, 8, CV_16UC1, cv::Scalar(0));
+    image.at<uint16_t>(0, 0) = 4095;
+    image.at<uint16_t>(1, 1) = 2048;
+    cv::imwrite((dir / ("00000" + std::to_string(i) + ".png")).string(), image);
+  }
+  auto source = OpenFrameSource(dir.string(), {});
+  const auto frames = ReadAll(*source);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[1].image.pixels[0], 255);
+  EXPECT_EQ(frames[1].image.pixels[9], 128);
 }
 
 }  // namespace

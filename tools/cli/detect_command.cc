@@ -30,6 +30,7 @@ struct DetectArgs {
   std::string annotate;
   std::string calib;
   std::string markers;
+  bool calib_scale = false;
   bool force = false;
 };
 
@@ -94,7 +95,7 @@ void RunDetect(const DetectArgs& args) {
   std::optional<Camera> camera;
   while (recording.frames->Next(&frame)) {
     const std::vector<MarkerDetection> detections = detector->Detect(frame.image);
-    if (marker_config && !camera) camera = recording.camera->ScaledTo(frame.image.width, frame.image.height);
+    if (marker_config && !camera) camera = recording.camera->ForImageSize(frame.image.width, frame.image.height, args.calib_scale);
     nlohmann::json list = nlohmann::json::array();
     for (const MarkerDetection& d : detections) {
       nlohmann::json corners = nlohmann::json::array();
@@ -150,6 +151,7 @@ void AddDetectCommand(CLI::App* app) {
   cmd->add_option("--annotate", args->annotate, "Write annotated frames: FILE.png, FILE.avi or a folder");
   cmd->add_option("--calib", args->calib, "Camera calibration: with --markers, detections are also admitted");
   cmd->add_option("--markers", args->markers, "Marker configuration (markers.json) for admission");
+  cmd->add_flag("--calib-scale", args->calib_scale, "Scale a calibration made at another resolution (same aspect ratio)");
   cmd->add_flag("--force", args->force, "Replace existing outputs");
   cmd->callback([args] { RunDetect(*args); });
 }

@@ -20,6 +20,7 @@ struct EvalArgs {
   std::string plot;
   double tolerance_s = 0.02;
   double rpe_delta_s = 1.0;
+  int min_poses = 10;
   bool force = false;
 };
 
@@ -31,6 +32,7 @@ void RunEval(const EvalArgs& args) {
   eval::EvalOptions options;
   options.association_tolerance_s = args.tolerance_s;
   options.rpe_delta_s = args.rpe_delta_s;
+  options.min_associated_poses = args.min_poses;
   const eval::EvalReport report = eval::Evaluate(estimate, reference, options);
   std::printf("%s", eval::FormatReportTable(report).c_str());
   if (!args.json.empty()) WriteFileAtomically(args.json, eval::ReportToJson(report).dump(2) + "\n");
@@ -46,8 +48,11 @@ void AddEvalCommand(CLI::App* app) {
   cmd->add_option("--ref", args->reference, "Reference trajectory: TUM or EuRoC csv")->required();
   cmd->add_option("--json", args->json, "Write the report as JSON");
   cmd->add_option("--plot", args->plot, "Write a top-down PNG plot");
-  cmd->add_option("--tolerance", args->tolerance_s, "Timestamp association tolerance (s)");
-  cmd->add_option("--rpe-delta", args->rpe_delta_s, "RPE interval (s)");
+  cmd->add_option("--tolerance", args->tolerance_s, "Timestamp association tolerance (s)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--rpe-delta", args->rpe_delta_s, "RPE interval (s)")->check(CLI::PositiveNumber);
+  cmd->add_option("--min-poses", args->min_poses, "Fewest associated poses an evaluation accepts")
+      ->check(CLI::Range(3, 1 << 30));
   cmd->add_flag("--force", args->force, "Replace existing report files");
   cmd->callback([args] { RunEval(*args); });
 }

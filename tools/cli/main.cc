@@ -2,6 +2,7 @@
 // 2 usage/config error, 3 I/O error.
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <spdlog/spdlog.h>
 
 #include "config_command.h"
@@ -35,6 +36,9 @@ int main(int argc, char** argv) {
   } catch (const monotag::Error& error) {
     monotag::Log()->error("{}", error.what());
     return error.exit_code();
+  } catch (const std::filesystem::filesystem_error& error) {
+    monotag::Log()->error("file system error: {}", error.what());
+    return static_cast<int>(monotag::ErrorKind::kIo);
   } catch (const std::exception& error) {
     monotag::Log()->error("unexpected failure: {}", error.what());
     return 1;

@@ -38,7 +38,7 @@ void RunSynth(const SynthArgs& args) {
     nlohmann::json json;
     try {
       json = nlohmann::json::parse(ReadTextFile(args.scene_file));
-    } catch (const nlohmann::json::parse_error& error) {
+    } catch (const nlohmann::json::exception& error) {
       throw ConfigError("scene '" + args.scene_file + "' is not valid JSON: " + error.what());
     }
     scene = synth::SceneFromJson(json);
@@ -86,7 +86,7 @@ void AddSynthCommand(CLI::App* app) {
   cmd->add_option("--scene", args->scene_file, "Scene description (JSON, schema monotag.scene/1)");
   cmd->add_option("--out", args->out, "Recording folder to create");
   cmd->add_option("--seed", args->seed, "Random seed (textures, jitter, noise)");
-  cmd->add_option("--frames", args->frames, "Number of frames (default: the scenario's)");
+  cmd->add_option("--frames", args->frames, "Number of frames (default: the scenario's)")->check(CLI::Range(1, 10000000));
   cmd->add_option("--camera", args->camera, "Camera model: pinhole, radtan or fisheye")
       ->check(CLI::IsMember({"pinhole", "radtan", "fisheye"}));
   cmd->add_option("--resolution", args->resolution, "Image size WxH (default 640x480)");

@@ -13,7 +13,6 @@
 namespace monotag::eval {
 namespace {
 
-
 struct Pair {
   const EstimatedPose* estimate;
   const StampedPose* reference;
@@ -95,6 +94,7 @@ MapReport EvaluateMap(const std::string& map_id, const std::vector<Pair>& pairs,
                                  pairs.front().estimate->world_from_camera.Inverse();
     report.ref_from_est = Sim3d(ref_from_est);
     report.sim3_scale = 1.0;
+    report.align = "first-pose";
   } else {
     report.ref_from_est = metric ? *se3 : *sim3;
     report.sim3_scale = sim3->scale();
@@ -162,25 +162,63 @@ nlohmann::json MapJson(const MapReport& m) {
           {"sim3_ate_rmse_m", m.sim3_ate_rmse_m}};
 }
 
+// Why an estimate and a reference hardly meet in time: their spans, and the unit ratio when
+// the spans differ by a power of 1000 (nanoseconds read as seconds, or milliseconds).
+std::string TimeSpanHint(const Estimate& estimate, const Trajectory& reference) {
+  if (estimate.poses.empty() || reference.empty()) return "";
+  const auto [first, last] = std::minmax_element(
+      estimate.poses.begin(), estimate.poses.end(),
+      [](const EstimatedPose& a, const EstimatedPose& b) { return a.timestamp_ns < b.timestamp_ns; });
+  const double e0 = NsToSeconds(first->timestamp_ns);
+  const double e1 = NsToSeconds(last->timestamp_ns);
+  const double r0 = NsToSeconds(reference.front().timestamp_ns);
+  const double r1 = NsToSeconds(reference.back().timestamp_ns);
+  char spans[256];
+  std::snprintf(spans, sizeof(spans), "; the estimate spans %.6g to %.6g s, the reference %.6g to %.6g s", e0, e1, r0,
+                r1);
+  std::string hint = spans;
+  const double ratio = (e1 - e0) / std::max(r1 - r0, 1e-12);
+  for (const double unit : {1e3, 1e6, 1e9}) {
+    if (std::abs(ratio / unit - 1.0) < 0.1 || std::abs(ratio * unit - 1.0) < 0.1) {
+      std::snprintf(spans, sizeof(spans), ": their durations differ by a factor of %.0e, so their time units differ",
+                    ratio > 1.0 ? unit : 1.0 / unit);
+      return hint + spans;
+    }
+  }
+  if (e1 < r0 || r1 < e0) hint += ": they do not overlap";
+  return hint;
+}
+
 }  // namespace
 
 EvalReport Evaluate(const Estimate& estimate, const Trajectory& reference_in, const EvalOptions& options) {
+  if (!(options.association_tolerance_s > 0.0))
+    throw ConfigError("the association tolerance must be positive, got " + std::to_string(options.association_tolerance_s) + " s");
+  if (!(options.rpe_delta_s > 0.0))
+    throw ConfigError("the RPE interval must be positive, got " + std::to_string(options.rpe_delta_s) + " s");
   Trajectory reference = reference_in;
   std::sort(reference.begin(), reference.end(),
             [](const StampedPose& a, const StampedPose& b) { return a.timestamp_ns < b.timestamp_ns; });
   const TimestampNs tolerance = SecondsToNs(options.association_tolerance_s);
   std::map<std::string, std::vector<Pair>> by_map;
+  int64_t associated = 0;
   for (const EstimatedPose& pose : estimate.poses) {
-    if (const StampedPose* ref = Associate(reference, pose.timestamp_ns, tolerance))
+    if (const StampedPose* ref = Associate(reference, pose.timestamp_ns, tolerance)) {
       by_map[pose.map_id].push_back({&pose, ref});
+      ++associated;
+    }
   }
+  if (associated < options.min_associated_poses)
+    throw RunError("only " + std::to_string(associated) + " of " + std::to_string(estimate.poses.size()) +
+                   " estimated poses could be associated with the " + std::to_string(reference.size()) +
+                   " reference poses within " + std::to_string(options.association_tolerance_s) + " s (at least " +
+                   std::to_string(options.min_associated_poses) + " are needed for a score)" +
+                   TimeSpanHint(estimate, reference));
   EvalReport report;
+  report.associated_poses = associated;
   report.valid_frames = static_cast<int64_t>(estimate.poses.size());
   report.total_frames = estimate.total_frames > 0 ? estimate.total_frames
                                                   : static_cast<int64_t>(reference.size());
-  if (by_map.empty())
-    throw RunError("no estimated pose could be associated with the reference within " +
-                   std::to_string(options.association_tolerance_s) + " s");
   for (auto& [map_id, pairs] : by_map) {
     std::sort(pairs.begin(), pairs.end(),
               [](const Pair& a, const Pair& b) { return a.estimate->timestamp_ns < b.estimate->timestamp_ns; });
@@ -200,6 +238,7 @@ nlohmann::json ReportToJson(const EvalReport& report) {
   for (const MapReport& m : report.maps) j["maps"].push_back(MapJson(m));
   j["total_frames"] = report.total_frames;
   j["valid_frames"] = report.valid_frames;
+  j["associated_poses"] = report.associated_poses;
   j["num_maps"] = report.maps.size();
   return j;
 }
@@ -217,9 +256,9 @@ std::string FormatReportTable(const EvalReport& report) {
                   m.ate_max_m, m.rot_rmse_deg, m.rpe_1s_trans_mm, m.rpe_1s_rot_deg, m.sim3_scale);
     out += line;
   }
-  std::snprintf(line, sizeof(line), "total frames %lld, valid %lld, maps %zu\n",
+  std::snprintf(line, sizeof(line), "total frames %lld, valid %lld, associated %lld, maps %zu\n",
                 static_cast<long long>(report.total_frames), static_cast<long long>(report.valid_frames),
-                report.maps.size());
+                static_cast<long long>(report.associated_poses), report.maps.size());
   out += line;
   return out;
 }

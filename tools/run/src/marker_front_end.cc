@@ -2,8 +2,11 @@
 
 #include "monotag/core/errors.h"
 #include "monotag/core/hash.h"
+#include "monotag/core/logging.h"
 #include "monotag/frontend/marker_dictionary.h"
 #include "monotag/plugins/detector_registry.h"
+
+#include <spdlog/spdlog.h>
 
 namespace monotag {
 namespace {
@@ -88,6 +91,13 @@ FrameMarkerResult MarkerFrontEnd::Process(const RecordingFrame& frame, const Cam
       }
     }
   }
+  ++frames_;
+  for (const AdmittedMarker& m : admitted) {
+    if (config.RoleOf(m.detection.id) == MarkerRole::kUndeclared)
+      ++undeclared_ids_[m.detection.id];
+    else
+      ++declared_detections_;
+  }
   // Kept as the run goes: an interrupted run leaves its detections in OUT.partial.
   observations_.Append(frame.index, image_hash, admitted);
   FrameMarkerResult result;
@@ -101,6 +111,27 @@ FrameMarkerResult MarkerFrontEnd::Process(const RecordingFrame& frame, const Cam
     result.records.push_back({m, RoleName(role)});
   }
   return result;
+}
+
+void MarkerFrontEnd::WarnIfNoDeclaredMarkerWasSeen() const {
+  if (declared_detections_ > 0 || frames_ == 0) return;
+  const std::string& dictionary = setup_.markers.dictionary;
+  if (undeclared_ids_.empty()) {
+    Log()->warn("no marker of dictionary {} was detected in any of the {} frames: is it the dictionary the markers "
+                "were printed from?", dictionary, frames_);
+    return;
+  }
+  std::string ids;
+  int listed = 0;
+  for (const auto& [id, count] : undeclared_ids_) {
+    if (listed++ == 8) {
+      ids += ", ...";
+      break;
+    }
+    ids += (ids.empty() ? "" : ", ") + std::to_string(id) + " (" + std::to_string(count) + "x)";
+  }
+  Log()->warn("none of the declared marker ids was detected in the {} frames; dictionary {} decoded only the "
+              "undeclared ids {}: check the ids and the dictionary in markers.json", frames_, dictionary, ids);
 }
 
 }  // namespace monotag

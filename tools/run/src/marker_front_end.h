@@ -40,6 +40,9 @@ class MarkerFrontEnd {
   MarkerFrontEnd(const MarkerSetup& setup, const std::string& observations_path);
   FrameMarkerResult Process(const RecordingFrame& frame, const Camera& camera);
   int cache_hits() const { return cache_hits_; }
+  // After the last frame: warns when no declared marker was ever detected (a wrong
+  // dictionary or wrong ids in markers.json), naming what was decoded instead.
+  void WarnIfNoDeclaredMarkerWasSeen() const;
 
  private:
   const MarkerSetup& setup_;
@@ -48,6 +51,9 @@ class MarkerFrontEnd {
   ObservationWriter observations_;
   MarkerBranchHistory history_;
   int cache_hits_ = 0;
+  int64_t frames_ = 0;
+  int64_t declared_detections_ = 0;
+  std::map<int, int64_t> undeclared_ids_;  // id -> detections
 };
 
 }  // namespace monotag

@@ -30,7 +30,7 @@ void RunMarkerMode(const RunArgs& args, RunConfig config, Recording recording) {
   std::vector<FrameMarkers> frames;
   FrameLog log;
   const auto prepare = [&](RecordingFrame* frame) {
-    if (!camera) camera = recording.camera->ScaledTo(frame->image.width, frame->image.height);
+    if (!camera) camera = recording.camera->ForImageSize(frame->image.width, frame->image.height, args.calib_scale);
     FrameMarkerResult seen = front_end.Process(*frame, *camera);
     return MarkerFrame{{frame->index, frame->timestamp_ns, std::move(seen.static_markers)}, std::move(seen.records)};
   };
@@ -42,6 +42,7 @@ void RunMarkerMode(const RunArgs& args, RunConfig config, Recording recording) {
                             prepare, consume);
   if (!camera)
     throw IoError("recording '" + args.input + "' has no frames" + (args.frames.empty() ? "" : " in " + args.frames));
+  front_end.WarnIfNoDeclaredMarkerWasSeen();
   if (front_end.cache_hits() > 0)
     Log()->info("run: {} of {} frames reused from the observation cache", front_end.cache_hits(), log.size());
   const double detection_s = total.Seconds();

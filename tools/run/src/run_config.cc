@@ -118,10 +118,11 @@ RunConfig LoadRunConfig(const std::string& profile_path, const std::vector<std::
   if (!profile_path.empty()) {
     try {
       json = nlohmann::json::parse(ReadTextFile(profile_path));
-    } catch (const nlohmann::json::parse_error& error) {
+    } catch (const nlohmann::json::exception& error) {
       throw ConfigError("config '" + profile_path + "' is not valid JSON: " + error.what());
     }
   }
+  if (!json.is_object()) throw ConfigError("config '" + profile_path + "' must hold a JSON object");
   if (!mode.empty()) json["mode"] = mode;
   if (!detector.empty()) json["detector"] = detector;
   if (threads > 0) json["threads"] = threads;
@@ -143,7 +144,7 @@ std::vector<OptionInfo> ListRunOptions() {
   append(ListOptions(defaults.reconstruction, "marker_map"));
   append(ListOptions(defaults.tracker, "tracker"));
   append(ListOptions(defaults.tracker.metric, "metric"));
-  for (const std::string& detector : {"aruco", "apriltag"}) append(DetectorOptionList(detector));
+  for (const char* detector : {"aruco", "apriltag"}) append(DetectorOptionList(detector));
   return rows;
 }
 

@@ -75,7 +75,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
   const auto prepare = [&](RecordingFrame* frame) {
     const Stopwatch watch;
     if (!camera) {
-      camera = recording.camera->ScaledTo(frame->image.width, frame->image.height);
+      camera = recording.camera->ForImageSize(frame->image.width, frame->image.height, args.calib_scale);
       tracker = std::make_unique<MonocularTracker>(*camera, options);
     }
     FrontEndFrame f;
@@ -101,6 +101,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
                                                                 config.threads, config.mode, prepare, consume);
   if (!tracker)
     throw IoError("recording '" + args.input + "' has no frames" + (args.frames.empty() ? "" : " in " + args.frames));
+  if (front_end) front_end->WarnIfNoDeclaredMarkerWasSeen();
   {
     ScopedTimer timer(&timings.final_optimization_s);
     tracker->Finish();

@@ -46,6 +46,10 @@ class Camera {
   // difference < 1e-3); throws ConfigError otherwise. Pixel centres stay pixel centres:
   // c' = (c + 0.5) * s - 0.5.
   Camera ScaledTo(int width, int height) const;
+  // The calibration for images of width x height: itself when the sizes agree; scaled
+  // (with a warning naming both sizes) only when `allow_scaling`, since a calibration made
+  // at another resolution is more often a wrong file than a resized video. Throws ConfigError.
+  Camera ForImageSize(int width, int height, bool allow_scaling) const;
 
   // Validity limits (squared normalised radius for radtan, incidence angle for fisheye).
   double max_radius2() const { return max_radius2_; }

@@ -20,11 +20,14 @@ struct EvalOptions {
   // or (sources without frame indices) when their time gap is at most this factor times
   // the median gap.
   double max_gap_factor = 1.5;
+  // Fewer associated poses than this make no score: one pose aligns onto its reference
+  // exactly and would report an ATE of 0.
+  int min_associated_poses = 10;
 };
 
 struct MapReport {
   std::string map_id;
-  std::string align;  // "se3" or "sim3"
+  std::string align;  // "se3", "sim3", or "first-pose" when fewer than 3 non-collinear samples
   int frames = 0;     // associated (evaluated) frames
   double coverage = 0.0;
   double ate_rmse_m = 0.0, ate_median_m = 0.0, ate_p95_m = 0.0, ate_max_m = 0.0;
@@ -41,10 +44,13 @@ struct EvalReport {
   std::vector<MapReport> maps;  // sorted by frames, most first; maps[0] is primary
   int64_t total_frames = 0;
   int64_t valid_frames = 0;
+  int64_t associated_poses = 0;  // valid poses with a reference within the tolerance
   bool has_primary() const { return !maps.empty(); }
 };
 
-// Throws RunError when nothing can be associated at all.
+// Throws RunError when fewer than options.min_associated_poses poses are associated (the
+// message names the time spans when the estimate's and the reference's units differ), and
+// ConfigError for non-positive tolerance or RPE interval.
 EvalReport Evaluate(const Estimate& estimate, const Trajectory& reference, const EvalOptions& options);
 
 nlohmann::json ReportToJson(const EvalReport& report);

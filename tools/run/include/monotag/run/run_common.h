@@ -20,6 +20,7 @@ struct RunArgs {
   std::string markers;
   int threads = 0;
   std::string frames;  // "A:B": only input frames A <= index < B
+  bool calib_scale = false;  // scale a calibration made at another resolution
   bool force = false;
 };
 
