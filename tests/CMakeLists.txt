@@ -49,7 +49,7 @@ monotag_add_test(backend_test
 
 monotag_add_test(e2e_test
   SOURCES e2e/marker_run_test.cc e2e/orb_run_test.cc e2e/full_run_test.cc e2e/cli_test.cc
-    e2e/output_safety_test.cc
+    e2e/output_safety_test.cc e2e/declared_sides_test.cc
   LIBS monotag::eval monotag::core)
 target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monotag>")
 add_dependencies(e2e_test monotag)
@@ -58,7 +58,7 @@ monotag_add_test(tracker_test
   SOURCES tracker/rigid_group_pose_test.cc tracker/two_view_initializer_test.cc tracker/frame_tracker_test.cc tracker/local_mapping_test.cc tracker/point_fusion_test.cc
     tracker/marker_tracking_test.cc tracker/map_merging_test.cc tracker/place_recognition_test.cc tracker/loop_consistency_test.cc
     tracker/marker_reconstruction_test.cc tracker/interval_closure_test.cc tracker/pose_support_test.cc
-    tracker/monocular_tracker_test.cc
+    tracker/monocular_tracker_test.cc tracker/marker_side_fit_test.cc
   LIBS monotag::tracker monotag::plugins monotag::synth)
 
 monotag_add_test(faults_test

@@ -8,7 +8,9 @@
 # Public headers: include/monotag/tracker/; the rest are private to src/.
 add_library(monotag_tracker
   src/map_events.cc
+  src/marker_side_fit.cc
   src/publication.cc
+  src/marker_only/declared_side_check.cc
   src/marker_only/marker_publication.cc
   src/marker_only/marker_reconstruction.cc
   src/marker_only/rigid_group_pose.cc

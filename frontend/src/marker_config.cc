@@ -11,11 +11,19 @@
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_fields.h"
 #include "monotag/core/json_geometry.h"
+#include "monotag/core/logging.h"
 #include "monotag/frontend/marker_dictionary.h"
+
+#include <set>
+#include <spdlog/spdlog.h>
 
 namespace monotag {
 namespace fs = std::filesystem;
 namespace {
+
+// Printed markers: from a fingernail to a poster.
+constexpr double kMinPlausibleSideM = 0.005;
+constexpr double kMaxPlausibleSideM = 1.5;
 
 nlohmann::json ParseJsonFile(const std::string& path) {
   try {
@@ -139,6 +147,7 @@ MarkerConfig ParseMarkerConfig(const nlohmann::json& json, const std::string& ba
   f.Finish();
 
   std::map<int, std::string> owner;  // id -> entry that declared it
+  std::set<std::string> warned_sides;
   auto claim = [&](int id, double side_m, const std::string& where) {
     if (id < 0 || id >= dictionary_size)
       throw ConfigError(where + ": id " + std::to_string(id) + " is not in " + config.dictionary + " (0.." +
@@ -146,6 +155,12 @@ MarkerConfig ParseMarkerConfig(const nlohmann::json& json, const std::string& ba
     if (!(side_m > 0.0)) throw ConfigError(where + ": side_m must be positive (id " + std::to_string(id) + ")");
     const auto [it, inserted] = owner.emplace(id, where);
     if (!inserted) throw ConfigError(where + ": id " + std::to_string(id) + " is already declared by " + it->second);
+    // Millimetres typed as metres scale the whole trajectory by 1000; images cannot tell
+    // when every side is wrong by the same factor, so the number itself is checked.
+    if ((side_m > kMaxPlausibleSideM || side_m < kMinPlausibleSideM) && warned_sides.insert(where).second)
+      Log()->warn("{}: side_m {} m (id {}) is implausible for a printed marker ({} to {} m): sides are in metres, "
+                  "a 48 mm marker is 0.048",
+                  where, side_m, id, kMinPlausibleSideM, kMaxPlausibleSideM);
   };
 
   if (anchors) {

@@ -14,6 +14,7 @@ const char* EventTypeName(EventType type) {
     case EventType::kMetricisation: return "metricisation";
     case EventType::kMetricisationRejected: return "metricisation_rejected";
     case EventType::kAnchorRegistration: return "anchor_registration";
+    case EventType::kAnchorSideContradicted: return "anchor_side_contradicted";
     case EventType::kIntervalClosure: return "interval_closure";
     case EventType::kReAnchoring: return "re_anchoring";
     case EventType::kReAnchoringRolledBack: return "re_anchoring_rolled_back";

@@ -92,6 +92,8 @@ PublishedMap PublishTrackedMap(const Map& map, int index, bool publish_arbitrary
     m.id = id;
     m.side_m = marker.side_m;
     m.registered = marker.registered;
+    m.side_contradicted = marker.side_contradicted;
+    m.measured_side_m = marker.measured_side_m;
     m.world_from_marker = marker.world_from_marker;
     for (const auto& [k, kf] : map.keyframes())
       for (const KeyFrameMarker& o : kf.markers) m.observations += o.id == id;

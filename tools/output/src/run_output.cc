@@ -84,12 +84,15 @@ nlohmann::json MarkerMapJson(const std::vector<PublishedMap>& maps) {
     nlohmann::json markers = nlohmann::json::array();
     for (const PublishedMarker& m : map.markers) {
       // A candidate's pose is not known yet: null.
-      markers.push_back({{"id", m.id},
-                         {"side_m", m.side_m},
-                         {"state", m.registered ? "registered" : "candidate"},
-                         {"world_from_marker", m.registered ? PoseToJson(m.world_from_marker) : nlohmann::json()},
-                         {"corners_world_m", m.registered ? CornersWorldJson(m.world_from_marker, m.side_m) : nlohmann::json()},
-                         {"observations", m.observations}});
+      nlohmann::json marker = {
+          {"id", m.id},
+          {"side_m", m.side_m},
+          {"state", m.registered ? "registered" : m.side_contradicted ? "side_contradicted" : "candidate"},
+          {"world_from_marker", m.registered ? PoseToJson(m.world_from_marker) : nlohmann::json()},
+          {"corners_world_m", m.registered ? CornersWorldJson(m.world_from_marker, m.side_m) : nlohmann::json()},
+          {"observations", m.observations}};
+      if (m.side_contradicted) marker["measured_side_m"] = m.measured_side_m;
+      markers.push_back(marker);
     }
     json["maps"].push_back({{"map_id", map.map_id},
                             {"metric", map.metric},

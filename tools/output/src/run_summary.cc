@@ -53,12 +53,17 @@ nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, co
   nlohmann::json maps = nlohmann::json::array();
   for (const PublishedMap& map : publication.maps) {
     int registered = 0, candidates = 0;
-    for (const PublishedMarker& m : map.markers) (m.registered ? registered : candidates) += 1;
+    nlohmann::json contradicted = nlohmann::json::array();
+    for (const PublishedMarker& m : map.markers) {
+      (m.registered ? registered : candidates) += !m.side_contradicted;
+      if (m.side_contradicted)
+        contradicted.push_back({{"id", m.id}, {"declared_side_m", m.side_m}, {"measured_side_m", m.measured_side_m}});
+    }
     const int map_valid = valid_per_map.count(map.map_id) ? valid_per_map.at(map.map_id) : 0;
     nlohmann::json entry = {{"map_id", map.map_id},       {"metric", map.metric},
                             {"published", map.published}, {"valid_frames", map_valid},
                             {"valid_fraction", map_valid / n}, {"registered_anchors", registered},
-                            {"candidate_anchors", candidates}};
+                            {"candidate_anchors", candidates}, {"side_contradicted_anchors", contradicted}};
     if (map.keyframes >= 0) entry["keyframes"] = map.keyframes;
     if (map.map_points >= 0) entry["map_points"] = map.map_points;
     maps.push_back(entry);

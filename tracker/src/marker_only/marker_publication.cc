@@ -68,6 +68,19 @@ Publication PublishMarkerRun(const Camera& camera, const std::vector<FrameMarker
     publication.cameras.push_back(
         PublishMarkerFrame(camera, frames[i], reconstruction.frames[i], reconstruction, max_frame_rms_px));
   for (const ReconstructedMap& map : reconstruction.maps) publication.maps.push_back(PublishMarkerMap(map));
+  // A left-out marker is listed in the map of the markers that contradict it.
+  for (const SideContradiction& c : reconstruction.side_contradictions) {
+    for (size_t i = 0; i < reconstruction.maps.size(); ++i) {
+      if (!reconstruction.maps[i].world_from_marker.count(c.against.front())) continue;
+      PublishedMarker m;
+      m.id = c.id;
+      m.side_m = c.declared_side_m;
+      m.side_contradicted = true;
+      m.measured_side_m = c.measured_side_m;
+      publication.maps[i].markers.push_back(m);
+      break;
+    }
+  }
   publication.events = reconstruction.events;
   return publication;
 }

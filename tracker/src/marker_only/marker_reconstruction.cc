@@ -1,6 +1,7 @@
 #include "monotag/tracker/marker_reconstruction.h"
 
 #include "monotag/core/angles.h"
+#include "marker_only/declared_side_check.h"
 #include "marker_only/rigid_group_pose.h"
 
 #include <algorithm>
@@ -345,10 +346,25 @@ void FinalPoses(const Camera& camera, const std::vector<FrameMarkers>& frames,
 
 }  // namespace
 
-MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vector<FrameMarkers>& frames,
+MarkerReconstruction ReconstructFromMarkers(const Camera& camera, const std::vector<FrameMarkers>& frames_in,
                                             const MarkerReconstructionOptions& options,
                                             const std::vector<RigidMarkerGroup>& boards) {
   MarkerReconstruction out;
+  DeclaredSideCheck sides = CheckDeclaredSides(frames_in, options.max_side_disagreement);
+  out.side_contradictions = std::move(sides.contradictions);
+  out.events = std::move(sides.events);
+  // Left-out markers stay in the frames as rejected detections, never as evidence.
+  std::vector<FrameMarkers> without_refused;
+  if (!sides.refused.empty()) {
+    without_refused = frames_in;
+    for (FrameMarkers& frame : without_refused)
+      for (AdmittedMarker& m : frame.markers)
+        if (sides.refused.count(m.detection.id)) {
+          m.accepted = false;
+          m.reason = "side_contradicted";
+        }
+  }
+  const std::vector<FrameMarkers>& frames = sides.refused.empty() ? frames_in : without_refused;
   MarkerSightings sightings = CollectSightings(frames);
   std::vector<PairEdge> edges = ConsensusEdges(sightings.samples, options);
   const BoardMembership board_of = AddBoardEdges(boards, sightings.first_seen, &edges);

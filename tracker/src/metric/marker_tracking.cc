@@ -8,6 +8,7 @@
 
 #include "monotag/backend/joint_bundle_adjustment.h"
 #include "monotag/core/angles.h"
+#include "marker_side_fit.h"
 #include "metric/anchor_views.h"
 
 namespace monotag {
@@ -259,7 +260,7 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
   for (const auto& [id, kf] : map->keyframes()) {
     for (const KeyFrameMarker& m : kf.markers) {
       const auto it = map->markers().find(m.id);
-      if (it != map->markers().end() && it->second.registered) continue;
+      if (it != map->markers().end() && (it->second.registered || it->second.side_contradicted)) continue;
       sides[m.id] = m.side_m;
       if (m.weight < 1.0 || !m.resolved) continue;
       const Rigid3d world_from_camera = kf.camera_from_world.Inverse();
@@ -283,6 +284,17 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
       for (const Estimate& b : list) baseline = std::max(baseline, (a.centre - b.centre).norm());
     }
     if (baseline < options.registration_min_baseline_m) continue;
+    // Its views at the declared side against the map's scale: a side typed wrong in
+    // markers.json would otherwise enter the factor graph and bend the map to fit it.
+    std::vector<MarkerSideView> side_views;
+    for (const Estimate& e : list)
+      side_views.push_back({e.centre, e.world_from_marker.translation - e.centre});
+    const MarkerSideFit side_fit = FitMarkerSide(side_views);
+    if (SideContradicted(side_fit, options.max_side_disagreement)) {
+      landmark.side_contradicted = true;
+      landmark.measured_side_m = side_fit.ratio * side;
+      continue;
+    }
     // The estimate nearest the mean is the representative; all must agree with it.
     const Estimate* representative = &list[0];
     for (const Estimate& e : list)

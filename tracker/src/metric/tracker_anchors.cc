@@ -4,8 +4,14 @@
 
 #include "monotag/tracker/monocular_tracker.h"
 
+#include <cstdio>
+#include <set>
+
 #include "metric/interval_closure.h"
+#include "monotag/core/logging.h"
 #include "slam/tracker_parts.h"
+
+#include <spdlog/spdlog.h>
 
 namespace monotag {
 
@@ -126,9 +132,22 @@ void MonocularTracker::UpdateMetricState(Map* map, const PreparedFrame& current)
     }
   }
   std::vector<std::string> details = closure.registrations;
+  std::set<int> contradicted_before;
+  for (const auto& [id, landmark] : map->markers())
+    if (landmark.side_contradicted) contradicted_before.insert(id);
   RegisterAnchors(camera_, map, options_.metric, &details);
   for (const std::string& detail : details)
     Emit(EventType::kAnchorRegistration, current, current_map_, detail);
+  for (const auto& [id, landmark] : map->markers()) {
+    if (!landmark.side_contradicted || contradicted_before.count(id)) continue;
+    char text[256];
+    std::snprintf(text, sizeof(text),
+                  "marker %d: declared side %.4g m, but its views agree at %.4g m at the map's scale: not registered "
+                  "(a wrong side_m in markers.json, or the map's scale comes from a marker with a wrong side)",
+                  id, landmark.side_m, landmark.measured_side_m);
+    Log()->warn("{}", text);
+    Emit(EventType::kAnchorSideContradicted, current, current_map_, text);
+  }
 }
 
 }  // namespace monotag

@@ -63,6 +63,10 @@ struct MarkerLandmark {
   // First seen apart from every registered anchor (after a marker-free stretch), the marker
   // waits for its interval closure (the map's scale measured around it) before registering.
   bool closure_checked = false;
+  // Its declared side does not explain its views (marker_side_fit.h): never registered.
+  // measured_side_m is the side the views agree on at the map's scale.
+  bool side_contradicted = false;
+  double measured_side_m = 0.0;
 };
 
 struct KeyFrame {

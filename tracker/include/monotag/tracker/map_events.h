@@ -22,6 +22,7 @@ enum class EventType {
   kMetricisation,           // an arbitrary-scale map became metric (one similarity, whole map)
   kMetricisationRejected,   // the anchors did not agree on one similarity
   kAnchorRegistration,      // a static marker entered the factor graph
+  kAnchorSideContradicted,  // a static marker's declared side disagrees with its views: never registered
   kIntervalClosure,         // the scale around a new anchor measured, no correction needed
   kReAnchoring,             // a Sim(3) interval correction committed
   kReAnchoringRolledBack,   // a Sim(3) interval correction failed a commit gate

@@ -42,6 +42,9 @@ struct MarkerReconstructionOptions {
   // of its map unexplained is a different subset's story, not motion.
   double subset_veto_jump_m = 0.05;
   int subset_veto_min_unexplained = 2;
+  // A marker whose views put it at a side this fraction off its declared one, against
+  // most of the markers it is seen with, is left out of the layout (a wrong side_m).
+  double max_side_disagreement = 0.15;
   MarkerBundleOptions bundle;
 };
 
@@ -60,6 +63,8 @@ void DeclareFields(V& v, MarkerReconstructionOptions& o) {
           "a pose jumping more than this from the previous one ...");
   v.Field("subset_veto_min_unexplained", o.subset_veto_min_unexplained, AtLeast(1), "markers",
           "... leaving this many of >= 3 visible markers unexplained is vetoed");
+  v.Field("max_side_disagreement", o.max_side_disagreement, Positive(), "",
+          "a marker whose views measure its side this fraction off the declared one is left out");
   v.Field("ba_sigma_px", o.bundle.sigma_px, Positive(), "px", "corner noise of the layout bundle adjustment");
   v.Field("ba_huber_px", o.bundle.huber_px, Positive(), "px", "robust loss threshold of the layout bundle adjustment");
   v.Field("ba_max_iterations", o.bundle.max_iterations, AtLeast(0), "",
@@ -84,8 +89,17 @@ struct FramePoseResult {
   std::string reason = "no_markers";  // why invalid, or "ok"
 };
 
+// A marker left out because its declared side contradicts its co-visible markers.
+struct SideContradiction {
+  int id = -1;
+  double declared_side_m = 0.0;
+  double measured_side_m = 0.0;  // at the scale of the markers it was measured against
+  std::vector<int> against;      // the markers whose geometry contradicts it
+};
+
 struct MarkerReconstruction {
   std::vector<ReconstructedMap> maps;
+  std::vector<SideContradiction> side_contradictions;
   std::vector<FramePoseResult> frames;  // one per input FrameMarkers, same order
   std::vector<MapEvent> events;
   MarkerBundleSummary bundle;

@@ -65,6 +65,8 @@ struct PublishedMarker {
   int id = -1;
   double side_m = 0.0;
   bool registered = false;  // a candidate's pose is not known yet
+  bool side_contradicted = false;  // its views contradict its declared side: never registered
+  double measured_side_m = 0.0;    // the side its views agree on, when contradicted
   Rigid3d world_from_marker;
   int observations = 0;  // observations its estimate rests on (keyframes or frames, below)
 };

@@ -127,6 +127,9 @@ struct MetricOptions {
   double registration_min_baseline_m = 0.02;
   double registration_max_disagreement_m = 0.02;  // plus 3 % of the viewing distance
   double registration_max_disagreement_deg = 5.0;
+  // A candidate whose views put it at a side this fraction off its declared one (and five
+  // standard deviations off) contradicts the map's scale: a wrong side_m in markers.json.
+  double max_side_disagreement = 0.15;
   // Before ORB points exist (a marker-seeded map): two-view structure is tried once the
   // camera moved by this fraction of its distance to the markers (the two-view checks then
   // decide whether the parallax suffices).
@@ -202,6 +205,8 @@ void DeclareFields(V& v, MetricOptions& o) {
           "... agreeing within this (plus 3 % of the distance) ...");
   v.Field("registration_max_disagreement_deg", o.registration_max_disagreement_deg, Positive(), "deg",
           "... and this rotation");
+  v.Field("max_side_disagreement", o.max_side_disagreement, Positive(), "",
+          "a candidate whose views measure its side this fraction off the declared one is refused");
   v.Field("seeded_keyframe_baseline_ratio", o.seeded_keyframe_baseline_ratio, Positive(), "",
           "marker-seeded map: two-view structure tried after this travel / distance");
   v.Field("marker_keyframe_baseline_ratio", o.marker_keyframe_baseline_ratio, Positive(), "",
