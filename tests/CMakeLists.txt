@@ -75,3 +75,10 @@ add_test(NAME output_schemas
   COMMAND ${MONOTAG_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/schemas/validate_outputs.py
           $<TARGET_FILE:monotag> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/output_schemas)
 set_tests_properties(output_schemas PROPERTIES TIMEOUT 600)
+
+# The fault battery (tests/faults/fault_battery.py): bad files, content, configuration and
+# calibration, misused outputs, concurrent and interrupted runs, misused evaluation.
+add_test(NAME fault_battery
+  COMMAND ${MONOTAG_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/faults/fault_battery.py
+          $<TARGET_FILE:monotag> ${CMAKE_CURRENT_BINARY_DIR}/fault_battery)
+set_tests_properties(fault_battery PROPERTIES TIMEOUT 900 ENVIRONMENT "MONOTAG_DATA_DIR=${PROJECT_SOURCE_DIR}/data")

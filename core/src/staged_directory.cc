@@ -18,7 +18,7 @@ constexpr const char* kStagingTag = ".monotag-staging";
 
 // `prev/` and `prev` are one folder; `a/./b` is `a/b`.
 fs::path OutputFolder(const std::string& given) {
-  if (given.empty()) throw IoError("output path is empty: give --out FOLDER");
+  if (given.empty()) throw ConfigError("output path is empty: give --out FOLDER");
   fs::path path = fs::path(given).lexically_normal();
   if (path.filename().empty()) path = path.parent_path();
   if (path.empty() || path.filename() == "." || path.filename() == ".." || path == path.root_path())

@@ -81,7 +81,7 @@ std::vector<int> ParseIds(const nlohmann::json& json, const std::string& where, 
 }
 
 RigidMarkerGroup ReadLayout(const std::string& path, const std::string& where) {
-  if (!fs::is_regular_file(path)) throw ConfigError(where + ": layout file '" + path + "' does not exist");
+  if (!fs::is_regular_file(path)) throw IoError(where + ": layout file '" + path + "' does not exist");
   const nlohmann::json json = ParseJsonFile(path);
   RigidMarkerGroup group;
   JsonFields f(json, "'" + path + "'");
@@ -139,6 +139,8 @@ MarkerConfig ParseMarkerConfig(const nlohmann::json& json, const std::string& ba
   f.Get("schema", &schema);
   if (!schema.empty() && schema != "monotag.markers/1")
     throw ConfigError(origin + ": schema must be 'monotag.markers/1'");
+  // No default: a wrong dictionary decodes nothing, or decodes the wrong markers.
+  if (!json.contains("dictionary")) throw ConfigError(origin + ": needs a 'dictionary' (e.g. \"DICT_4X4_50\")");
   f.Get("dictionary", &config.dictionary);
   const int dictionary_size = MarkerDictionarySize(config.dictionary);  // throws for unknown names
   const nlohmann::json* anchors = f.Child("anchors");

@@ -71,7 +71,7 @@ TEST(FileIo, ATrailingSlashNamesTheSameFolder) {
   EXPECT_FALSE(fs::exists(dir / "old.txt"));
   EXPECT_FALSE(fs::exists(dir / ".partial"));
   EXPECT_FALSE(fs::exists(dir / ".monotag-staging"));
-  ExpectRefused([] { StagedDirectory("", true); }, "output path is empty");
+  EXPECT_THROW(StagedDirectory("", true), ConfigError);  // a usage error, exit 2
   ExpectRefused([] { StagedDirectory(".", true); }, "does not name a folder");
 }
 

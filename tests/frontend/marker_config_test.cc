@@ -29,7 +29,7 @@ const char* kLayout = R"({"schema":"monotag.constellation/1","name":"left","mark
 std::string ConfigError(const std::string& json) {
   try {
     ReadMarkerConfig(Write("markers.json", json));
-  } catch (const monotag::ConfigError& error) {
+  } catch (const monotag::Error& error) {  // a missing layout file is an IoError
     return error.what();
   }
   return "no error";
@@ -61,11 +61,12 @@ TEST(MarkerConfig, ErrorsNameTheEntry) {
       "constellations":[{"name":"left","layout":"left.json"}]})").find("id 10 is already declared"),
             std::string::npos);
   EXPECT_NE(ConfigError(R"({"dictionary":"DICT_5X5_9","anchors":[]})").find("unknown marker dictionary"), std::string::npos);
-  EXPECT_NE(ConfigError(R"({"anchors":[{"ids":[0],"side_m":0}]})").find("anchors[0]: side_m must be positive"), std::string::npos);
-  EXPECT_NE(ConfigError(R"({"anchors":[{"ids":[50],"side_m":0.05}]})").find("not in DICT_4X4_50"), std::string::npos);
-  EXPECT_NE(ConfigError(R"({"constellations":[{"name":"r","layout":"missing.json"}]})").find("does not exist"), std::string::npos);
-  EXPECT_NE(ConfigError(R"({"anchors":[{"ids":[0],"side":0.05}]})").find("unknown key 'side'"), std::string::npos);
-  EXPECT_NE(ConfigError(R"({"constellations":[{"name":"left","ids":[10],"layout":"left.json"}]})").find("differ"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"anchors":[]})").find("needs a 'dictionary'"), std::string::npos);  // no silent default
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","anchors":[{"ids":[0],"side_m":0}]})").find("anchors[0]: side_m must be positive"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","anchors":[{"ids":[50],"side_m":0.05}]})").find("not in DICT_4X4_50"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","constellations":[{"name":"r","layout":"missing.json"}]})").find("does not exist"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","anchors":[{"ids":[0],"side":0.05}]})").find("unknown key 'side'"), std::string::npos);
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","constellations":[{"name":"left","ids":[10],"layout":"left.json"}]})").find("differ"), std::string::npos);
 }
 
 }  // namespace

@@ -28,6 +28,18 @@ int main(int argc, char** argv) {
   monotag::cli::AddEvalCommand(&app);
   monotag::cli::AddRunCommand(&app);
   monotag::cli::AddConfigCommand(&app);
+  // CLI11 says only "a subcommand is required" for a misspelt one: name it.
+  int first = 1;  // the first argument after the global options
+  while (first < argc && argv[first][0] == '-')
+    first += (std::string(argv[first]) == "-v" || std::string(argv[first]) == "--verbosity") ? 2 : 1;
+  if (first < argc) {
+    try {
+      app.get_subcommand(argv[first]);
+    } catch (const CLI::OptionNotFound&) {
+      monotag::Log()->error("unknown command '{}' (synth, detect, eval, run, config; --help lists them)", argv[first]);
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -52,7 +52,7 @@ void RunSynth(const SynthArgs& args) {
   if (!args.resolution.empty()) {
     int w = 0, h = 0;
     if (std::sscanf(args.resolution.c_str(), "%dx%d", &w, &h) != 2)
-      throw ConfigError("synth: --resolution must look like 1280x720");
+      throw ConfigError("synth: --resolution '" + args.resolution + "' must look like 1280x720");
     scene.camera.width = w;
     scene.camera.height = h;
   }

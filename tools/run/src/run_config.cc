@@ -71,7 +71,11 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json) {
   for (const char* section : {"aruco", "apriltag", "plugin"}) {
     if (const auto* d = f.Child(section)) {
       if (!d->is_object()) throw ConfigError(std::string("config.") + section + ": expected an object");
-      if (DetectorSection(config.detector) == section) config.detector_config = *d;
+      if (DetectorSection(config.detector) == section) {
+        config.detector_config = *d;
+      } else if (std::string(section) != "plugin") {
+        CreateMarkerDetector(section, *d);  // a tuned section not used now is still checked
+      }
     }
   }
   f.Finish();
