@@ -17,6 +17,7 @@ add_library(monotag_tracker
   src/slam/frame_tracker.cc
   src/slam/local_mapping.cc
   src/slam/loop_closing.cc
+  src/slam/map_recovery.cc
   src/slam/loop_consistency.cc
   src/slam/map_correction.cc
   src/slam/map_merging.cc

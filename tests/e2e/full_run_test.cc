@@ -235,8 +235,8 @@ TEST(FullRun, FramesBeforeTheStartArePosedByTheFinalAnchors) {
   ASSERT_EQ(Monotag("synth --scenario room_loop --frames 40 --out " + rec.string() + " --force"), 0);
   ASSERT_EQ(Monotag("run " + rec.string() + " --out " + full.string() + " --force"), 0);
   ASSERT_EQ(Monotag("run " + rec.string() + " --mode markers --out " + markers.string() + " --force"), 0);
-  ASSERT_EQ(Monotag("run " + rec.string() + " --set metric.recover_from_anchors=false --out " + off.string() +
-                    " --force"),
+  ASSERT_EQ(Monotag("run " + rec.string() + " --set metric.recover_from_anchors=false --set recovery.enabled=false --out " +
+                    off.string() + " --force"),
             0);
   const auto valid_frames = [](const fs::path& out) {
     std::map<int64_t, nlohmann::json> valid;

@@ -44,7 +44,8 @@ bool RunConfig::IsValid(std::string* error) const {
   if (mode != "full" && mode != "markers" && mode != "orb")
     return *error = "config.mode: '" + mode + "' is not one of full, markers, orb", false;
   return OptionsAreValid(admission, "admission", error) && OptionsAreValid(reconstruction, "marker_map", error) &&
-         OptionsAreValid(tracker, "tracker", error) && OptionsAreValid(tracker.metric, "metric", error);
+         OptionsAreValid(tracker, "tracker", error) && OptionsAreValid(tracker.metric, "metric", error) &&
+         OptionsAreValid(tracker.recovery, "recovery", error);
 }
 
 RunConfig RunConfig::FromJson(const nlohmann::json& json) {
@@ -62,6 +63,7 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json) {
   if (const auto* r = f.Child("marker_map")) ReadOptions(*r, "marker_map", &config.reconstruction);
   if (const auto* t = f.Child("tracker")) ReadOptions(*t, "tracker", &config.tracker);
   if (const auto* m = f.Child("metric")) ReadOptions(*m, "metric", &config.tracker.metric);
+  if (const auto* r = f.Child("recovery")) ReadOptions(*r, "recovery", &config.tracker.recovery);
   if (const auto* o = f.Child("output")) {
     OptionReader output(*o, "output");
     DeclareOutput(output, config);
@@ -110,6 +112,7 @@ nlohmann::json RunConfig::ToJson() const {
   json["marker_map"] = OptionsToJson(reconstruction);
   json["tracker"] = OptionsToJson(tracker);
   json["metric"] = OptionsToJson(tracker.metric);
+  json["recovery"] = OptionsToJson(tracker.recovery);
   json["output"] = output.json();
   // The detector's effective section, its defaults included.
   json[DetectorSection(detector)] = CreateMarkerDetector(detector, detector_config)->config();
@@ -148,6 +151,7 @@ std::vector<OptionInfo> ListRunOptions() {
   append(ListOptions(defaults.reconstruction, "marker_map"));
   append(ListOptions(defaults.tracker, "tracker"));
   append(ListOptions(defaults.tracker.metric, "metric"));
+  append(ListOptions(defaults.tracker.recovery, "recovery"));
   for (const char* detector : {"aruco", "apriltag"}) append(DetectorOptionList(detector));
   return rows;
 }

@@ -140,6 +140,7 @@ void MonocularTracker::ProcessPrepared(PreparedFrame prepared) {
   record.metric_at_capture = record.map >= 0 && atlas_.maps()[record.map]->metric();
   if (!record.metric_at_capture) record.markers_without_metric_pose = current.markers;
   frames_.push_back(record);
+  HoldForRecovery(current, frames_.back());
 }
 
 void MonocularTracker::Emit(EventType type, const PreparedFrame& at, int map_index, std::string detail) {
@@ -361,6 +362,7 @@ void MonocularTracker::Finish() {
          " points, " + std::to_string(result.markers) + " markers");
   }
   RecoverFromAnchors();
+  RecoverFromMap();
 }
 
 std::optional<Rigid3d> MonocularTracker::CameraFromWorld(const TrackedFrame& frame) const {

@@ -102,6 +102,10 @@ class MonocularTracker {
  private:
   // Every event goes through here (map_events.h lists the types); map -1: no map.
   void RecoverFromAnchors();
+  // Retrospective recovery (slam/map_recovery.cc): features of frames without a pose are
+  // held while they may still be recovered; the final pass localises them in the final map.
+  void HoldForRecovery(const PreparedFrame& current, const TrackedFrame& record);
+  void RecoverFromMap();
   void Emit(EventType type, const PreparedFrame& at, int map_index, std::string detail);
   void Emit(EventType type, int64_t frame, TimestampNs timestamp_ns, int map_index, std::string detail);
   void TryInitialize(const PreparedFrame& current, TrackedFrame* record);
@@ -170,6 +174,9 @@ class MonocularTracker {
   std::map<int, KeyFrameIndex> place_index_;  // per map
   std::map<int, std::unique_ptr<LoopConsistency>> loop_consistency_;  // per map
   std::vector<TrackedFrame> frames_;
+  std::map<size_t, OrbFeatures> held_features_;  // index in frames_ -> features, for recovery
+  std::optional<size_t> last_localised_;          // index in frames_ of the last frame with a pose
+  std::optional<size_t> first_forward_localised_;  // ... of the first frame posed as it came
   std::vector<MapEvent> events_;
   StageTimings timings_;
 

@@ -37,7 +37,9 @@ struct AnchorConsistency {
 
 // A pose given to a frame by an offline pass over the final map, not by forward tracking.
 struct FrameRecovery {
-  std::string method;  // anchor-pose: the final map's registered anchors alone
+  // anchor-pose: the final map's registered anchors alone; prefix-pnp / short-gap-pnp: ORB
+  // matching to the final map, before the first localisation / in a short gap of one map.
+  std::string method;
   int inliers = 0;
   double rms_px = 0.0;
   double available_after_s = 0.0;  // from the frame's capture to the evidence that posed it

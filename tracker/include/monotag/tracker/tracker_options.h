@@ -244,6 +244,28 @@ void DeclareFields(V& v, MetricOptions& o) {
           "an arbitrary map seeing anchors this long starts a metric one");
 }
 
+// Retrospective recovery (a final pass that reads the final Atlas without changing its
+// structure): frames before the first localisation (prefix) and in short gaps between
+// localised frames of one map are localised by ORB matching to the final map and PnP.
+struct RecoveryOptions {
+  bool enabled = true;
+  double prefix_max_s = 10.0;    // prefix frames at most this long before the first localisation
+  double short_gap_max_s = 1.0;  // a gap between localised frames of one map this long at most
+  int min_inliers = 30;
+  double max_rms_px = 3.0;
+  int min_grid_cells = 4;  // inliers spread over at least this many cells of a 4x4 image grid
+};
+
+template <typename V>
+void DeclareFields(V& v, RecoveryOptions& o) {
+  v.Field("enabled", o.enabled, AnyValue(), "", "localise frames before the first localisation and in short gaps");
+  v.Field("prefix_max_s", o.prefix_max_s, AtLeast(0), "s", "prefix frames at most this long before the first pose");
+  v.Field("short_gap_max_s", o.short_gap_max_s, AtLeast(0), "s", "gaps within one map at most this long");
+  v.Field("min_inliers", o.min_inliers, AtLeast(6), "inliers", "a recovered pose needs this many PnP inliers ...");
+  v.Field("max_rms_px", o.max_rms_px, Positive(), "px", "... a reprojection RMS at most this ...");
+  v.Field("min_grid_cells", o.min_grid_cells, Between(1, 16), "cells", "... and inliers in this many cells of a 4x4 grid");
+}
+
 struct MonocularTrackerOptions {
   OrbOptions orb;
   TwoViewOptions initialization;
@@ -282,9 +304,11 @@ struct MonocularTrackerOptions {
   PlaceRecognitionOptions place_recognition;
   LoopOptions loop;
   MetricOptions metric;
+  RecoveryOptions recovery;
 };
 
-// Config section `tracker` (modes full and orb); its `metric` part is section `metric`.
+// Config section `tracker` (modes full and orb); its `metric` part is section `metric`,
+// its `recovery` part section `recovery`.
 template <typename V>
 void DeclareFields(V& v, MonocularTrackerOptions& o) {
   v.Field("orb_features", o.orb.num_features, AtLeast(100), "features", "ORB features extracted per frame");

@@ -1,0 +1,117 @@
+// Retrospective recovery end to end: frames before the first localisation are localised in
+// the final map (recovered.method prefix-pnp) with the accuracy of the forward frames, every
+// other record stays byte-identical to a run without recovery, and black frames stay
+// without a pose.
+#include <gtest/gtest.h>
+
+#include "e2e_support.h"
+#include "monotag/core/alignment.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/core/trajectory.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+using e2e::Monotag;
+using e2e::ReadJsonLines;
+
+fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_recovery_", name); }
+
+fs::path DeskLoop(const std::string& name, int frames) {
+  const fs::path rec = Temp(name);
+  if (!fs::exists(rec / "recording.json"))
+    EXPECT_EQ(Monotag("synth --scenario desk_loop --frames " + std::to_string(frames) + " --out " + rec.string() +
+                      " --force"),
+              0);
+  return rec;
+}
+
+std::vector<std::string> Lines(const fs::path& path) {
+  std::vector<std::string> lines;
+  ForEachDataLine(path.string(), [&](const std::string& line, int) { lines.push_back(line); });
+  return lines;
+}
+
+// Mode orb: the two-view start leaves the frames after its reference frame without a pose
+// (frames 1-4 of desk_loop); the final map sees them. Their error, through the Sim(3) alignment of the forward frames alone (not refitted
+// with them), is that of the forward frames.
+TEST(Recovery, FramesBeforeTheTwoViewStartAreLocalisedInTheFinalMap) {
+  const fs::path rec = DeskLoop("rec", 60);
+  const fs::path with = Temp("with"), without = Temp("without");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + with.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --set recovery.enabled=false --out " + without.string() +
+                    " --force"),
+            0);
+  const std::vector<nlohmann::json> records = ReadJsonLines(with / "frames.jsonl");
+  const std::vector<std::string> with_lines = Lines(with / "frames.jsonl"), without_lines = Lines(without / "frames.jsonl");
+  ASSERT_EQ(with_lines.size(), without_lines.size());
+
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  std::vector<Eigen::Vector3d> forward_est, forward_ref;
+  std::vector<size_t> recovered, invalid_without;
+  for (size_t i = 0; i < records.size(); ++i)
+    if (!nlohmann::json::parse(without_lines[i])["camera"]["valid"].get<bool>()) invalid_without.push_back(i);
+  for (size_t i = 0; i < records.size(); ++i) {
+    const nlohmann::json& camera = records[i]["camera"];
+    if (!camera["recovered"].is_null()) {
+      EXPECT_EQ(camera["recovered"]["method"], "prefix-pnp");
+      EXPECT_GE(camera["recovered"]["inliers"].get<int>(), 30);
+      EXPECT_LE(camera["recovered"]["rms_px"].get<double>(), 3.0);
+      EXPECT_TRUE(camera["valid"].get<bool>());
+      recovered.push_back(i);
+      continue;
+    }
+    // Every record the recovery did not touch is the same bytes as without it.
+    EXPECT_EQ(with_lines[i], without_lines[i]) << "frame " << i;
+    if (camera["valid"].get<bool>()) {
+      forward_est.push_back(PoseFromJson(camera["world_from_camera"], "est").translation);
+      forward_ref.push_back(truth[i].world_from_body.translation);
+    }
+  }
+  // The frames of the two-view start (its reference frame is posed by it) are all recovered.
+  ASSERT_FALSE(invalid_without.empty()) << "nothing to recover";
+  EXPECT_EQ(recovered, invalid_without);
+  const auto ref_from_est = AlignUmeyama(forward_est, forward_ref, /*estimate_scale=*/true);
+  ASSERT_TRUE(ref_from_est.has_value());
+  double worst_forward = 0.0, worst_recovered = 0.0;
+  for (size_t k = 0; k < forward_est.size(); ++k)
+    worst_forward = std::max(worst_forward, ((*ref_from_est) * forward_est[k] - forward_ref[k]).norm());
+  for (const size_t i : recovered) {
+    const Eigen::Vector3d est = PoseFromJson(records[i]["camera"]["world_from_camera"], "est").translation;
+    worst_recovered = std::max(worst_recovered, ((*ref_from_est) * est - truth[i].world_from_body.translation).norm());
+  }
+  EXPECT_LT(worst_recovered, 0.01) << "forward frames at most " << worst_forward << " m";
+  int events = 0;
+  for (const nlohmann::json& e : ReadJsonLines(with / "events.jsonl"))
+    events += e["type"] == "recovery" && e["detail"].get<std::string>().rfind("prefix-pnp", 0) == 0;
+  EXPECT_EQ(events, 1);
+  EXPECT_EQ(e2e::ReadJson(with / "summary.json")["recovered_frames"]["prefix-pnp"], recovered.size());
+}
+
+// A black stretch inside tracked motion: the black frames stay without a pose with recovery.
+TEST(Recovery, BlackFramesInAShortGapStayWithoutAPose) {
+  const fs::path rec = Temp("blank");
+  fs::remove_all(rec);
+  fs::copy(DeskLoop("rec", 60), rec, fs::copy_options::recursive);
+  for (int i = 30; i < 35; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", i);
+    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
+                  fs::copy_options::overwrite_existing);
+  }
+  for (const std::string mode : {"orb", "full"}) {
+    const fs::path out = Temp("blank_out_" + mode);
+    ASSERT_EQ(Monotag("run " + rec.string() + " --mode " + mode + " --out " + out.string() + " --force"), 0);
+    for (const nlohmann::json& record : ReadJsonLines(out / "frames.jsonl")) {
+      const int frame = record["frame"].get<int>();
+      if (frame >= 30 && frame < 35) {
+        EXPECT_FALSE(record["camera"]["valid"].get<bool>()) << mode << " frame " << frame;
+      } else if (frame >= 35) {
+        EXPECT_TRUE(record["camera"]["valid"].get<bool>()) << mode << " frame " << frame;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace monotag
