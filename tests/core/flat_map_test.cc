@@ -32,7 +32,9 @@ TEST(FlatMap, BehavesAsAnOrderedMap) {
   }
   for (int key = 0; key < 40; ++key) {
     EXPECT_EQ(flat.count(key), reference.count(key));
-    if (reference.count(key)) EXPECT_EQ(flat.at(key), reference.at(key));
+    if (reference.count(key)) {
+      EXPECT_EQ(flat.at(key), reference.at(key));
+    }
   }
 }
 

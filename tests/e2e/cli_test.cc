@@ -6,6 +6,7 @@
 #include <set>
 
 #include "e2e_support.h"
+#include "monotag/core/trajectory.h"
 
 namespace monotag {
 namespace {
@@ -107,6 +108,24 @@ TEST(Cli, AnEffectiveConfigReadsBackAsAProfile) {
             0);
   EXPECT_EQ(ReadJson(first / "effective_config.json"), ReadJson(second / "effective_config.json"));
   EXPECT_EQ(ReadJson(second / "effective_config.json")["metric"]["assist_weight"], 0.1);
+}
+
+// --fps samples the same path at another rate: frame 2 at 60 Hz is frame 1 at 30 Hz.
+TEST(Cli, SynthAtAnotherFrameRateSamplesTheSamePath) {
+  const fs::path at30 = Temp("fps30"), at60 = Temp("fps60");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 2 --out " + at30.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --fps 60 --frames 3 --out " + at60.string() + " --force"), 0);
+  const Trajectory slow = ReadTumTrajectory((at30 / "gt" / "camera.tum").string());
+  const Trajectory fast = ReadTumTrajectory((at60 / "gt" / "camera.tum").string());
+  ASSERT_EQ(slow.size(), 2u);
+  ASSERT_EQ(fast.size(), 3u);
+  EXPECT_EQ(fast[2].timestamp_ns, slow[1].timestamp_ns);
+  EXPECT_LT((fast[2].world_from_body.translation - slow[1].world_from_body.translation).norm(), 1e-9);
+  EXPECT_NEAR(NsToSeconds(fast[1].timestamp_ns), 1.0 / 60.0, 1e-9);
+  std::string printed;
+  ASSERT_EQ(MonotagOutput("synth --scenario desk_loop --fps 60 --print-scene", &printed), 0);
+  EXPECT_NE(printed.find("\"frames\": 600"), std::string::npos);  // 10 s at 60 Hz
+  EXPECT_EQ(Monotag("synth --scenario desk_loop --fps 0 --out " + Temp("fps0").string()), 2);
 }
 
 }  // namespace

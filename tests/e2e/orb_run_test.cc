@@ -134,8 +134,12 @@ TEST(OrbRun, AMapMadeAfterALossMergesBack) {
     const nlohmann::json& camera = record["camera"];
     const int frame = record["frame"];
     EXPECT_EQ(camera["valid"].get<bool>(), camera["reason"] == "ok") << "frame " << frame;
-    if (!camera["map_id"].is_null()) EXPECT_TRUE(live.count(camera["map_id"])) << "frame " << frame;
-    if (frame >= 20 && frame <= 40) EXPECT_FALSE(camera["valid"].get<bool>()) << "frame " << frame;
+    if (!camera["map_id"].is_null()) {
+      EXPECT_TRUE(live.count(camera["map_id"])) << "frame " << frame;
+    }
+    if (frame >= 20 && frame <= 40) {
+      EXPECT_FALSE(camera["valid"].get<bool>()) << "frame " << frame;
+    }
   }
 }
 

@@ -81,8 +81,12 @@ TEST_F(TrackerStates, StartTrackLoseRelocaliseAndNewMap) {
   for (const TrackedFrame& f : tracker_->frames()) maps.insert(f.map);
   EXPECT_TRUE(maps.count(1) || Count(EventType::kMapMerge) == 1) << "no frame in a second map, and no merge";
   for (const TrackedFrame& f : tracker_->frames()) {
-    if (f.reason != "ok") EXPECT_EQ(f.map, -1) << "frame " << f.frame << " has a map but no pose (" << f.reason << ")";
-    if (f.map >= 0) EXPECT_FALSE(tracker_->atlas().maps()[f.map]->empty()) << "frame " << f.frame << " in a merged map";
+    if (f.reason != "ok") {
+      EXPECT_EQ(f.map, -1) << "frame " << f.frame << " has a map but no pose (" << f.reason << ")";
+    }
+    if (f.map >= 0) {
+      EXPECT_FALSE(tracker_->atlas().maps()[f.map]->empty()) << "frame " << f.frame << " in a merged map";
+    }
   }
 }
 

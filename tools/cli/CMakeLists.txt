@@ -18,9 +18,13 @@ target_link_libraries(monotag PRIVATE
 # blocks, and glibc's allocator took ~8 % of a run; the output is the same byte for byte
 # (benchmarks/RESULTS.md). Linked even where the linker drops unreferenced libraries: it
 # replaces malloc, nothing calls it by name.
-find_library(MONOTAG_TCMALLOC NAMES tcmalloc_minimal)
+# Off for sanitized builds: AddressSanitizer brings its own allocator.
+option(MONOTAG_WITH_TCMALLOC "Link tcmalloc_minimal into the monotag CLI when found" ON)
+if(MONOTAG_WITH_TCMALLOC)
+  find_library(MONOTAG_TCMALLOC NAMES tcmalloc_minimal)
+endif()
 if(MONOTAG_TCMALLOC)
   target_link_libraries(monotag PRIVATE "-Wl,--push-state,--no-as-needed" ${MONOTAG_TCMALLOC} "-Wl,--pop-state")
 else()
-  message(STATUS "tcmalloc_minimal not found: the monotag CLI uses the C library's allocator")
+  message(STATUS "tcmalloc_minimal not linked: the monotag CLI uses the C library's allocator")
 endif()

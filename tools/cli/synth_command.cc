@@ -1,6 +1,8 @@
 #include "synth_command.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -21,6 +23,7 @@ struct SynthArgs {
   std::string out;
   int seed = 1;
   int frames = 0;
+  double fps = 0.0;
   std::string camera;
   std::string resolution;
   int threads = 2;
@@ -42,6 +45,11 @@ void RunSynth(const SynthArgs& args) {
       throw ConfigError("scene '" + args.scene_file + "' is not valid JSON: " + error.what());
     }
     scene = synth::SceneFromJson(json);
+  }
+  if (args.fps > 0.0) {
+    // The same path over the same time, sampled at another rate.
+    scene.frames = std::max(1, static_cast<int>(std::lround(scene.frames * args.fps / scene.fps)));
+    scene.fps = args.fps;
   }
   if (args.frames > 0) scene.frames = args.frames;
   if (!args.camera.empty()) {
@@ -87,6 +95,8 @@ void AddSynthCommand(CLI::App* app) {
   cmd->add_option("--out", args->out, "Recording folder to create");
   cmd->add_option("--seed", args->seed, "Random seed (textures, jitter, noise)");
   cmd->add_option("--frames", args->frames, "Number of frames (default: the scenario's)")->check(CLI::Range(1, 10000000));
+  cmd->add_option("--fps", args->fps, "Frame rate: the scenario's path over its duration at this rate (default 30)")
+      ->check(CLI::Range(0.1, 1000.0));
   cmd->add_option("--camera", args->camera, "Camera model: pinhole, radtan or fisheye")
       ->check(CLI::IsMember({"pinhole", "radtan", "fisheye"}));
   cmd->add_option("--resolution", args->resolution, "Image size WxH (default 640x480)");
