@@ -88,6 +88,46 @@ TEST(Recovery, FramesBeforeTheTwoViewStartAreLocalisedInTheFinalMap) {
   EXPECT_EQ(e2e::ReadJson(with / "summary.json")["recovered_frames"]["prefix-pnp"], recovered.size());
 }
 
+// late_markers (markers under blank cards for the first 4 s), rendered at 15 Hz: the map
+// explores at arbitrary scale, becomes metric once the markers appear, and the first 4 s
+// are published metric afterwards (metric_recovered_later, or prefix-pnp for the frames of
+// the two-view start), within 1 cm of the truth through the SE(3) alignment of the frames
+// posed metric as they came.
+TEST(Recovery, TheFirstSecondsBeforeTheMarkersAppearArePublishedMetric) {
+  const fs::path rec = Temp("late"), with = Temp("late_with"), without = Temp("late_without");
+  if (!fs::exists(rec / "recording.json"))
+    ASSERT_EQ(Monotag("synth --scenario late_markers --fps 15 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + with.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --set recovery.enabled=false --out " + without.string() + " --force"), 0);
+  const std::vector<std::string> with_lines = Lines(with / "frames.jsonl"), without_lines = Lines(without / "frames.jsonl");
+  ASSERT_EQ(with_lines.size(), 150u);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  std::vector<Eigen::Vector3d> live_est, live_ref;
+  std::vector<std::pair<size_t, Eigen::Vector3d>> early;
+  int early_frames = 0;
+  for (size_t i = 0; i < with_lines.size(); ++i) {
+    const nlohmann::json record = nlohmann::json::parse(with_lines[i]);
+    const nlohmann::json& camera = record["camera"];
+    if (camera["recovered"].is_null()) EXPECT_EQ(with_lines[i], without_lines[i]) << "frame " << i;
+    const bool later = camera["metric_recovered_later"].get<bool>() || !camera["recovered"].is_null();
+    if (record["timestamp_s"].get<double>() < 4.0) {
+      ++early_frames;
+      if (camera["valid"].get<bool>() && later)
+        early.push_back({i, PoseFromJson(camera["world_from_camera"], "est").translation});
+    } else if (camera["valid"].get<bool>() && !later) {
+      live_est.push_back(PoseFromJson(camera["world_from_camera"], "est").translation);
+      live_ref.push_back(truth[i].world_from_body.translation);
+    }
+  }
+  EXPECT_GE(early.size(), static_cast<size_t>(0.9 * early_frames));
+  ASSERT_GE(live_est.size(), 10u);
+  const auto ref_from_est = AlignUmeyama(live_est, live_ref, /*estimate_scale=*/false);
+  ASSERT_TRUE(ref_from_est.has_value());
+  double worst = 0.0;
+  for (const auto& [i, est] : early) worst = std::max(worst, ((*ref_from_est) * est - truth[i].world_from_body.translation).norm());
+  EXPECT_LT(worst, 0.01);
+}
+
 // A black stretch inside tracked motion: the black frames stay without a pose with recovery.
 TEST(Recovery, BlackFramesInAShortGapStayWithoutAPose) {
   const fs::path rec = Temp("blank");

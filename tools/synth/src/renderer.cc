@@ -38,6 +38,7 @@ struct MarkerInfo {
   int constellation = -1;
   Rigid3d parent_from_marker;
   MarkerPattern pattern;
+  double covered_until_s = 0.0;
 };
 
 // A primitive placed in the camera frame for one frame.
@@ -45,6 +46,7 @@ struct CameraRect {
   Eigen::Vector3d centre, axis_u, axis_v, normal;
   double half_u, half_v, centre_dot_normal, radius;
   int primitive;
+  bool covered = false;  // a marker under its blank card at this frame's time
 };
 
 struct Hit {
@@ -197,6 +199,7 @@ class Renderer::Impl {
     info.side_m = spec.side_m;
     info.constellation = constellation;
     info.parent_from_marker = spec.parent_from_marker;
+    info.covered_until_s = spec.covered_until_s;
     info.pattern = MakeMarkerPattern(scene_.dictionary, spec.id);
     info.cell_m = spec.side_m / info.pattern.cells;
     info.quiet = scene_.render.quiet_zone_cells;
@@ -289,6 +292,7 @@ class Renderer::Impl {
       rect.centre_dot_normal = rect.centre.dot(rect.normal);
       rect.radius = std::hypot(p.half_u, p.half_v);
       rect.primitive = static_cast<int>(i);
+      rect.covered = p.marker >= 0 && t < markers_[p.marker].covered_until_s;
       // Single-sided rectangles seen from behind are invisible.
       if (!p.two_sided && rect.centre_dot_normal >= 0.0) continue;
       geometry.rects.push_back(rect);
@@ -314,7 +318,7 @@ class Renderer::Impl {
            const Eigen::Vector3d& ray) const {
     Hit best;
     double best_t = std::numeric_limits<double>::infinity();
-    bool best_is_marker = false;
+    bool best_is_marker = false, best_covered = false;
     double best_u = 0.0, best_v = 0.0;
     for (int index : candidates) {
       const CameraRect& rect = geometry.rects[index];
@@ -334,6 +338,7 @@ class Renderer::Impl {
       if (std::abs(u) > rect.half_u || std::abs(v) > rect.half_v) continue;
       best_t = t;
       best_is_marker = is_marker;
+      best_covered = rect.covered;
       best.primitive = rect.primitive;
       best_u = u + rect.half_u;
       best_v = v;
@@ -346,8 +351,13 @@ class Renderer::Impl {
       best.albedo = textures_[p.texture].Sample(best_u, best_v + p.half_v);
       return best;
     }
-    // Marker: x right, y up in the marker frame; printed rows run from the top (y = +half).
     const MarkerInfo& m = markers_[p.marker];
+    if (best_covered) {  // one white region: no cells, no edges inside
+      best.label = static_cast<int64_t>(best.primitive) << 16;
+      best.albedo = static_cast<float>(scene_.render.marker_white);
+      return best;
+    }
+    // Marker: x right, y up in the marker frame; printed rows run from the top (y = +half).
     const int col = std::clamp(static_cast<int>(best_u / m.cell_m), 0, m.grid - 1);
     const int row = std::clamp(static_cast<int>((p.half_v - best_v) / m.cell_m), 0, m.grid - 1);
     best.label = (static_cast<int64_t>(best.primitive) << 16) + row * m.grid + col;

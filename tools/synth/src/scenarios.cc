@@ -149,6 +149,14 @@ Scene DeskWithTwoMarkers(const std::string& name, uint32_t seed, const std::stri
 }
 
 Scene DeskLoop(uint32_t seed) { return DeskWithTwoMarkers("desk_loop", seed, "blocks"); }
+
+// desk_loop with both markers under blank cards for the first 4 s: the map starts and
+// explores at arbitrary scale, the markers appear, and only then does anything give scale.
+Scene LateMarkers(uint32_t seed) {
+  Scene scene = DeskWithTwoMarkers("late_markers", seed, "blocks");
+  for (MarkerSpec& m : scene.markers) m.covered_until_s = 4.0;
+  return scene;
+}
 Scene LowTexture(uint32_t seed) { return DeskWithTwoMarkers("low_texture", seed, "flat"); }
 
 Scene NoMarkers(uint32_t seed) {
@@ -363,7 +371,7 @@ const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
       {"wrist_static", WristStatic},   {"wrist_dynamic", WristDynamic},
       {"low_texture", LowTexture},     {"no_markers", NoMarkers},
       {"marker_sizes", MarkerSizes},   {"room_loop", RoomLoop},
-      {"marker_board", MarkerBoard},
+      {"marker_board", MarkerBoard},   {"late_markers", LateMarkers},
       {"two_stations_low_parallax", TwoStationsLowParallax},
   };
   return registry;

@@ -35,7 +35,9 @@ TextureSpec TextureFrom(const json& j, const std::string& path) {
 }
 
 json MarkerJson(const MarkerSpec& m, const char* pose_key) {
-  return {{"id", m.id}, {"side_m", m.side_m}, {pose_key, PoseToJson(m.parent_from_marker)}};
+  json j = {{"id", m.id}, {"side_m", m.side_m}, {pose_key, PoseToJson(m.parent_from_marker)}};
+  if (m.covered_until_s > 0.0) j["covered_until_s"] = m.covered_until_s;
+  return j;
 }
 
 MarkerSpec MarkerFrom(const json& j, const std::string& path, const char* pose_key) {
@@ -43,6 +45,7 @@ MarkerSpec MarkerFrom(const json& j, const std::string& path, const char* pose_k
   Fields f(j, path);
   f.Get("id", &m.id);
   f.Get("side_m", &m.side_m);
+  f.Get("covered_until_s", &m.covered_until_s);
   if (const json* pose = f.Child(pose_key)) m.parent_from_marker = PoseFromJson(*pose, f.Path(pose_key));
   f.Finish();
   return m;

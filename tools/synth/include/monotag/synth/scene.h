@@ -46,6 +46,8 @@ struct MarkerSpec {
   int id = 0;
   double side_m = 0.048;
   Rigid3d parent_from_marker;  // world for static markers, body for constellation markers
+  // Covered by a blank white card until this time (the marker's whole square and border).
+  double covered_until_s = 0.0;
 };
 
 struct BodyWaypoint {
