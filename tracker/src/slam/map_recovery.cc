@@ -69,7 +69,9 @@ void MonocularTracker::HoldForRecovery(const PreparedFrame& current, const Track
 
 void MonocularTracker::RecoverFromMap() {
   const RecoveryOptions& o = options_.recovery;
-  if (!o.enabled || held_features_.empty()) return;
+  // Without a frame localised as it came there is no prefix to speak of (the anchor pass
+  // may still have posed some): nothing to recover from.
+  if (!o.enabled || held_features_.empty() || !first_forward_localised_) return;
   const TimestampNs end_ns = frames_.back().timestamp_ns;
   std::vector<size_t> localised;  // after every correction and the anchor pass
   for (size_t i = 0; i < frames_.size(); ++i)
@@ -100,7 +102,7 @@ void MonocularTracker::RecoverFromMap() {
     std::string method;
     int map_index = -1;
     std::vector<int64_t> neighbours;
-    if (!first_forward_localised_ || index < *first_forward_localised_) {
+    if (index < *first_forward_localised_) {
       // Before the first frame localised as it came (a two-view start poses its reference
       // frame only later): the prefix, recovered into the map that frame started.
       const TrackedFrame& first = frames_[*first_forward_localised_];
