@@ -211,11 +211,9 @@ Camera Camera::ForImageSize(int width, int height, bool allow_scaling) const {
   if (width == width_ && height == height_) return *this;
   const std::string sizes = "the calibration is for " + std::to_string(width_) + "x" + std::to_string(height_) +
                             " images but the recording's are " + std::to_string(width) + "x" + std::to_string(height);
-  if (std::abs(static_cast<double>(width_) / height_ / (static_cast<double>(width) / height) - 1.0) > 1e-3)
-    throw ConfigError(sizes + ": their aspect ratios differ, it cannot be scaled: use the calibration made for them");
+  Camera scaled = ScaledTo(width, height);  // throws when the aspect ratios differ
   if (!allow_scaling)
     throw ConfigError(sizes + ": use the calibration made for this resolution, or pass --calib-scale to scale it");
-  Camera scaled = ScaledTo(width, height);
   Log()->warn("{}: scaled by {:.4f} as --calib-scale asks", sizes, static_cast<double>(width) / width_);
   return scaled;
 }
