@@ -110,8 +110,8 @@ TEST(OrbRun, BlankStretchIsInvalidThenTrackingResumes) {
               events.find("\"new_map\"") != std::string::npos);
 }
 
-// desk_loop with frames 20-40 black: tracking is lost, a new map starts after the loss and
-// merges into the first one when it sees its places again. The merge must not fail (a point
+// desk_loop with frames 20-40 black and relocalisation in other maps off: tracking is lost,
+// a new map starts after the loss and merges into the first one when it sees its places again. The merge must not fail (a point
 // whose reference keyframe was culled made Map::Absorb throw), and the frame at the merge
 // belongs to the surviving map with its pose (it was left with the merged-away map's id,
 // valid: false and reason "ok").
@@ -124,7 +124,9 @@ TEST(OrbRun, AMapMadeAfterALossMergesBack) {
     fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
                   fs::copy_options::overwrite_existing);
   }
-  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() +
+                    " --force --set tracker.relocalization_other_map_places=0"),
+            0);
   const nlohmann::json summary = e2e::ReadJson(out / "summary.json");
   EXPECT_EQ(summary["events"].value("map_merge", 0), 1);
   EXPECT_FALSE(summary["invalid_reasons"].contains("ok"));
@@ -141,6 +143,38 @@ TEST(OrbRun, AMapMadeAfterALossMergesBack) {
       EXPECT_FALSE(camera["valid"].get<bool>()) << "frame " << frame;
     }
   }
+}
+
+// The same loss with the defaults: longer than tracker.max_lost_frames, so tracking gave the
+// map up, but the first frames after the blank are relocalised in it by place recognition
+// before any new map starts: one map, and the frames after the blank in it.
+TEST(OrbRun, ALongLossResumesInTheMapItLeft) {
+  const fs::path rec = Temp("resume_rec"), out = Temp("resume_out");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 60 --out " + rec.string() + " --force"), 0);
+  for (int f = 20; f <= 40; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", f);
+    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
+                  fs::copy_options::overwrite_existing);
+  }
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
+  const nlohmann::json summary = e2e::ReadJson(out / "summary.json");
+  EXPECT_EQ(summary["events"].value("new_map", 0), 0);
+  EXPECT_EQ(summary["events"].value("map_merge", 0), 0);
+  EXPECT_GE(summary["events"].value("lost", 0), 1);
+  EXPECT_GE(summary["events"].value("relocalization", 0), 1);
+  ASSERT_EQ(summary["maps"].size(), 1u);
+  int after = 0;
+  for (const auto& record : e2e::ReadJsonLines(out / "frames.jsonl")) {
+    const int frame = record["frame"];
+    const nlohmann::json& camera = record["camera"];
+    if (frame >= 20 && frame <= 40) EXPECT_FALSE(camera["valid"].get<bool>()) << "frame " << frame;
+    if (frame > 40 && camera["valid"].get<bool>()) {
+      EXPECT_EQ(camera["map_id"], "map_0") << "frame " << frame;
+      ++after;
+    }
+  }
+  EXPECT_GE(after, 17);  // of 19
 }
 
 // A cut back to where the recording started (room_loop's first 8 s, a blank, then its frames
@@ -199,7 +233,7 @@ TEST(OrbRun, ACutBackToAnOldPlaceIsRelocalisedByPlaceRecognition) {
 
   // The recent keyframes alone cannot place it: the tracker starts a new map instead.
   ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + recent.string() +
-                    " --force --set tracker.relocalization_places=0"),
+                    " --force --set tracker.relocalization_places=0 --set tracker.relocalization_other_map_places=0"),
             0);
   EXPECT_NE(ReadTextFile((recent / "events.jsonl").string()).find("\"new_map\""), std::string::npos);
 }

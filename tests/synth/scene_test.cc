@@ -97,6 +97,33 @@ TEST(Renderer, SameBytesForAnyThreadCount) {
   EXPECT_NE(blurred.Render(50).pixels, two.Render(50).pixels);
 }
 
+// Point lights: a wall lit from close by is brighter than the same wall lit from afar, and
+// without lights the albedo is rendered as it is (gain `light`).
+TEST(Renderer, PointLightsFallOffWithDistance) {
+  Scene scene = MakeScenario("desk_loop", 1);
+  scene.render.noise_sigma = 0.0;
+  const auto mean_grey = [](const Image& image) {
+    double sum = 0.0;
+    for (uint8_t v : image.pixels) sum += v;
+    return sum / image.pixels.size();
+  };
+  const double unlit = mean_grey(Renderer(scene, 1).Render(0));
+  scene.render.ambient = 0.3;
+  const Eigen::Vector3d eye = Renderer(scene, 1).Truth(0).world_from_camera.translation;
+  scene.render.lights = {{eye + Eigen::Vector3d(0, 0, 0.3), 0.3}};
+  const double near_light = mean_grey(Renderer(scene, 1).Render(0));
+  scene.render.lights = {{eye + Eigen::Vector3d(0, 0, 3.0), 0.3}};
+  const double far_light = mean_grey(Renderer(scene, 1).Render(0));
+  EXPECT_GT(near_light, far_light + 10.0);
+  EXPECT_LT(far_light, unlit);  // ambient 0.3 plus a weak far light is darker than 1.0
+  nlohmann::json json = SceneToJson(scene);
+  json["render"]["lights"][0]["intensity"] = -1.0;
+  EXPECT_THROW(SceneFromJson(json), ConfigError);
+  json = SceneToJson(MakeScenario("room_walk", 1));
+  json["surfaces"][0]["emission"] = -0.5;
+  EXPECT_THROW(SceneFromJson(json), ConfigError);
+}
+
 TEST(RecordingWriter, WritesAReadableDeterministicRecording) {
   const fs::path a = fs::temp_directory_path() / "monotag_synth_a";
   const fs::path b = fs::temp_directory_path() / "monotag_synth_b";

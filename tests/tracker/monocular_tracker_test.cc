@@ -1,6 +1,7 @@
 // The tracker's per-frame state machine on a rendered textured scene (no markers): it
 // starts from two views, tracks, loses the view during a blank stretch, relocalises into the
-// same map after a short gap, and after a long gap starts a new map.
+// same map after a short gap, and after a long gap too (or, without relocalisation in the
+// Atlas, starts a new map).
 #include <gtest/gtest.h>
 
 #include <set>
@@ -37,6 +38,17 @@ class TrackerStates : public ::testing::Test {
     for (int i = 0; i < count; ++i) Feed(Image(camera.width(), camera.height(), 1));
   }
   const TrackedFrame& Last() const { return tracker_->frames().back(); }
+  // A frame carries a map only with a pose, and never a map that was merged away.
+  void ExpectNoMapWithoutPose() const {
+    for (const TrackedFrame& f : tracker_->frames()) {
+      if (f.reason != "ok") {
+        EXPECT_EQ(f.map, -1) << "frame " << f.frame << " has a map but no pose (" << f.reason << ")";
+      }
+      if (f.map >= 0) {
+        EXPECT_FALSE(tracker_->atlas().maps()[f.map]->empty()) << "frame " << f.frame << " in a merged map";
+      }
+    }
+  }
   int Count(EventType type) const {
     int n = 0;
     for (const MapEvent& e : tracker_->events()) n += e.type == type;
@@ -70,8 +82,27 @@ TEST_F(TrackerStates, StartTrackLoseRelocaliseAndNewMap) {
   EXPECT_EQ(Last().reason, "ok");
   EXPECT_EQ(Last().map, 0);
 
-  // A persistent loss ends the map's tracking; the next initialisation starts map 1, which
-  // either stays a map of its own or merges into map 0 once it sees map 0's places.
+  // A persistent loss ends the map's tracking; the first frames that see map 0's places
+  // again are relocalised in it before any new map starts.
+  FeedBlank(8);
+  EXPECT_EQ(Count(EventType::kLost), 1);
+  FeedRendered(60, 100);
+  EXPECT_EQ(Count(EventType::kNewMap), 0);
+  EXPECT_GE(Count(EventType::kRelocalization), 2);
+  EXPECT_EQ(Last().reason, "ok");
+  EXPECT_EQ(Last().map, 0);
+  ExpectNoMapWithoutPose();
+}
+
+// Without relocalisation in the Atlas's maps the same persistent loss starts map 1, which
+// either stays a map of its own or merges into map 0 once it sees map 0's places.
+TEST_F(TrackerStates, WithoutAtlasRelocalisationAPersistentLossStartsANewMap) {
+  MonocularTrackerOptions options;
+  options.metric.enabled = false;
+  options.max_lost_frames = 4;
+  options.relocalization_other_map_places = 0;
+  tracker_ = std::make_unique<MonocularTracker>(renderer_.camera(), options);
+  FeedRendered(0, 30);
   FeedBlank(8);
   EXPECT_EQ(Count(EventType::kLost), 1);
   FeedRendered(60, 100);
@@ -80,14 +111,7 @@ TEST_F(TrackerStates, StartTrackLoseRelocaliseAndNewMap) {
   std::set<int> maps;
   for (const TrackedFrame& f : tracker_->frames()) maps.insert(f.map);
   EXPECT_TRUE(maps.count(1) || Count(EventType::kMapMerge) == 1) << "no frame in a second map, and no merge";
-  for (const TrackedFrame& f : tracker_->frames()) {
-    if (f.reason != "ok") {
-      EXPECT_EQ(f.map, -1) << "frame " << f.frame << " has a map but no pose (" << f.reason << ")";
-    }
-    if (f.map >= 0) {
-      EXPECT_FALSE(tracker_->atlas().maps()[f.map]->empty()) << "frame " << f.frame << " in a merged map";
-    }
-  }
+  ExpectNoMapWithoutPose();
 }
 
 }  // namespace

@@ -27,6 +27,7 @@ struct Primitive {
   bool two_sided = true;
   int texture = -1;  // index into textures, or -1 for a marker
   int marker = -1;   // index into markers
+  float emission = 0.0f;
 };
 
 struct MarkerInfo {
@@ -58,6 +59,7 @@ struct Hit {
 
 struct FrameGeometry {
   std::vector<CameraRect> rects;
+  std::vector<Eigen::Vector3d> lights;  // point light positions in the camera frame
   std::vector<std::vector<int>> tile_candidates;  // per tile, indices into rects
 };
 
@@ -165,6 +167,10 @@ class Renderer::Impl {
     textures_.emplace_back(texture, width, height, salt);
     primitives_.push_back(p);
   }
+  void AddSurface(const SurfaceSpec& s, uint32_t salt) {
+    AddSurface(s.world_from_surface, -1, s.width_m, s.height_m, s.texture, salt);
+    primitives_.back().emission = static_cast<float>(s.emission);
+  }
 
   void AddBox(const Rigid3d& parent_from_box, int parent, const Eigen::Vector3d& size,
               const TextureSpec& texture, uint32_t salt) {
@@ -216,8 +222,7 @@ class Renderer::Impl {
 
   void BuildPrimitives() {
     uint32_t salt = 1;
-    for (const SurfaceSpec& s : scene_.surfaces)
-      AddSurface(s.world_from_surface, -1, s.width_m, s.height_m, s.texture, salt++);
+    for (const SurfaceSpec& s : scene_.surfaces) AddSurface(s, salt++);
     for (const BoxSpec& b : scene_.boxes) AddBox(b.world_from_box, -1, b.size_m, b.texture, salt++);
     for (const MarkerSpec& m : scene_.markers) AddMarker(m, -1);
     for (size_t c = 0; c < scene_.constellations.size(); ++c) {
@@ -277,6 +282,8 @@ class Renderer::Impl {
     for (const BodyMotion& body : body_motion_)
       camera_from_body.push_back(camera_from_world * body.WorldFromBody(t));
     FrameGeometry geometry;
+    for (const LightSpec& light : scene_.render.lights)
+      geometry.lights.push_back(camera_from_world * light.position_m);
     for (size_t i = 0; i < primitives_.size(); ++i) {
       const Primitive& p = primitives_[i];
       const Rigid3d camera_from_rect =
@@ -320,6 +327,7 @@ class Renderer::Impl {
     double best_t = std::numeric_limits<double>::infinity();
     bool best_is_marker = false, best_covered = false;
     double best_u = 0.0, best_v = 0.0;
+    int best_rect = -1;
     for (int index : candidates) {
       const CameraRect& rect = geometry.rects[index];
       const double denom = ray.dot(rect.normal);
@@ -339,6 +347,7 @@ class Renderer::Impl {
       best_t = t;
       best_is_marker = is_marker;
       best_covered = rect.covered;
+      best_rect = index;
       best.primitive = rect.primitive;
       best_u = u + rect.half_u;
       best_v = v;
@@ -346,15 +355,16 @@ class Renderer::Impl {
     if (best.primitive < 0) return best;
     best.depth = best_t;
     const Primitive& p = primitives_[best.primitive];
+    const float shade = Shade(geometry, geometry.rects[best_rect], best_t * ray);
     if (p.marker < 0) {
       best.label = static_cast<int64_t>(best.primitive) << 16;
-      best.albedo = textures_[p.texture].Sample(best_u, best_v + p.half_v);
+      best.albedo = textures_[p.texture].Sample(best_u, best_v + p.half_v) * shade + p.emission;
       return best;
     }
     const MarkerInfo& m = markers_[p.marker];
     if (best_covered) {  // one white region: no cells, no edges inside
       best.label = static_cast<int64_t>(best.primitive) << 16;
-      best.albedo = static_cast<float>(scene_.render.marker_white);
+      best.albedo = static_cast<float>(scene_.render.marker_white) * shade;
       return best;
     }
     // Marker: x right, y up in the marker frame; printed rows run from the top (y = +half).
@@ -364,8 +374,24 @@ class Renderer::Impl {
     const int pc = col - m.quiet, pr = row - m.quiet;
     const bool inside = pc >= 0 && pr >= 0 && pc < m.pattern.cells && pr < m.pattern.cells;
     const bool white = !inside || m.pattern.IsWhite(pc, pr);
-    best.albedo = static_cast<float>(white ? scene_.render.marker_white : scene_.render.marker_black);
+    best.albedo = static_cast<float>(white ? scene_.render.marker_white : scene_.render.marker_black) * shade;
     return best;
+  }
+
+  // Light reaching `point` on `rect` (camera frame): 1 without point lights, else the
+  // ambient part plus each light's cosine falloff with the squared distance (no shadows).
+  float Shade(const FrameGeometry& geometry, const CameraRect& rect, const Eigen::Vector3d& point) const {
+    if (geometry.lights.empty()) return 1.0f;
+    // The lit side of a two-sided surface is the one the camera sees.
+    const Eigen::Vector3d normal = rect.normal.dot(point) > 0.0 ? -rect.normal : rect.normal;
+    double light = scene_.render.ambient;
+    for (size_t i = 0; i < geometry.lights.size(); ++i) {
+      const Eigen::Vector3d to_light = geometry.lights[i] - point;
+      const double d2 = std::max(to_light.squaredNorm(), 1e-4);
+      const double cosine = normal.dot(to_light) / std::sqrt(d2);
+      if (cosine > 0.0) light += scene_.render.lights[i].intensity * cosine / d2;
+    }
+    return static_cast<float>(light);
   }
 
   void RenderAlbedo(const FrameGeometry& geometry, std::vector<float>* out) const {

@@ -365,6 +365,161 @@ Scene MarkerBoard(uint32_t seed) {
   return scene;
 }
 
+// A poster, a picture or a door leaf: a textured rectangle hung 5 mm in front of a wall
+// whose inward normal is `normal` (horizontal), centred at `centre`.
+void AddWallItem(Scene* scene, const std::string& name, const Eigen::Vector3d& centre,
+                 const Eigen::Vector3d& normal, double width, double height, TextureSpec texture) {
+  const Eigen::Vector3d n = normal.normalized();
+  const Eigen::Vector3d u = Eigen::Vector3d::UnitZ().cross(n).normalized();  // along the wall
+  Eigen::Matrix3d axes;
+  axes << -u, -Eigen::Vector3d::UnitZ(), n;  // x along the wall, y down, z into the room
+  SurfaceSpec s;
+  s.name = name;
+  s.world_from_surface = Rigid3d(Eigen::Quaterniond(axes), centre + 0.005 * n);
+  s.width_m = width;
+  s.height_m = height;
+  s.texture = std::move(texture);
+  scene->surfaces.push_back(s);
+}
+
+// Camera waypoint at `eye` looking along compass heading `heading_deg` (0 = north, 90 =
+// east) and `pitch_deg` below the horizon, at a target 2 m away.
+CameraWaypoint Heading(double t_s, const Eigen::Vector3d& eye, double heading_deg, double pitch_deg) {
+  const double h = heading_deg * kDegToRad, p = pitch_deg * kDegToRad;
+  const Eigen::Vector3d direction(std::sin(h) * std::cos(p), std::cos(h) * std::cos(p), -std::sin(p));
+  return Waypoint(t_s, eye, eye + 2.0 * direction);
+}
+
+// A furnished 6 x 4.5 m room as people record in: plain painted walls, a bright window and
+// a desk lamp with strong light falloff, posters, a bookshelf, two desks with clutter, two
+// small 48 mm anchors on desk A only (about 15-30 px wide from the chair, IPPE-ambiguous
+// from across the room). 20 s at 848 x 480: work at desk A, a glance across the plain walls
+// at up to about 200 deg/s, a walk at up to about 1.5 m/s to desk B, work there, a glance
+// at the window, the walk back, work at A again. Motion blur and sensor noise.
+Scene RoomWalk(uint32_t seed) {
+  Scene scene = EmptyScene("room_walk", seed);
+  scene.camera.width = 848;
+  scene.camera.height = 480;
+  scene.camera.hfov_deg = 75.0;
+  AddRoom(&scene, -3.0, 3.0, -2.25, 2.25, 2.7, "flat");
+  for (SurfaceSpec& s : scene.surfaces) {
+    if (s.name == "floor") {  // worn wooden boards: low contrast, few sharp corners
+      s.texture = Texture(107, "blocks", 0.4);
+      s.texture.contrast = 0.12;
+      s.texture.texel_m = 0.004;
+      s.texture.feature_scales_m = {0.5, 0.15, 0.05};
+    } else if (s.name != "ceiling") {
+      s.texture.mean = 0.78;  // off-white paint
+    }
+  }
+  const Eigen::Vector3d desk_a(-1.5, 1.85, 0.75), desk_b(2.6, -0.7, 0.75);
+  AddDesk(&scene, "desk_a", desk_a, 0.0, 51, "blocks");
+  AddDesk(&scene, "desk_b", desk_b, -90.0, 61, "blocks");
+  AddDeskMarker(&scene, 0, desk_a + Eigen::Vector3d(-0.17, -0.16, 0.0), 10.0);
+  AddDeskMarker(&scene, 1, desk_a + Eigen::Vector3d(0.2, -0.22, 0.0), -18.0);
+
+  // Wall furniture: posters above the desks and by the door, a bookshelf on the south wall.
+  auto poster = [](uint32_t seed_value, double mean) {
+    TextureSpec t = Texture(seed_value, "blocks", mean);
+    t.texel_m = 0.002;
+    t.feature_scales_m = {0.12, 0.04, 0.012};
+    return t;
+  };
+  const Eigen::Vector3d north(0, -1, 0), south(0, 1, 0), east(-1, 0, 0), west(1, 0, 0);
+  AddWallItem(&scene, "poster_a", {-1.45, 2.25, 1.75}, north, 0.6, 0.8, poster(201, 0.5));
+  AddWallItem(&scene, "poster_b", {2.99, -0.6, 1.7}, east, 0.7, 0.5, poster(202, 0.45));
+  AddWallItem(&scene, "poster_door", {-1.8, -2.25, 1.55}, south, 0.45, 0.6, poster(203, 0.55));
+  TextureSpec door = Texture(204, "flat", 0.62);
+  AddWallItem(&scene, "door", {-1.8, -2.25, 1.0}, south, 0.9, 2.0, door);
+  BoxSpec shelf;
+  shelf.name = "bookshelf";
+  shelf.world_from_box = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.6, -2.07, 0.9));
+  shelf.size_m = Eigen::Vector3d(1.1, 0.35, 1.8);
+  shelf.texture = Texture(205, "blocks", 0.45);
+  shelf.texture.texel_m = 0.002;
+  shelf.texture.feature_scales_m = {0.2, 0.05, 0.015};
+  scene.boxes.push_back(shelf);
+  // What plain walls still carry: a rug, a radiator under the window, a clock, switches.
+  SurfaceSpec rug;
+  rug.name = "rug";
+  rug.world_from_surface = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.4, 0.0, 0.003));
+  rug.width_m = 2.0;
+  rug.height_m = 1.4;
+  rug.texture = Texture(207, "blocks", 0.5);
+  rug.texture.texel_m = 0.003;
+  rug.texture.feature_scales_m = {0.25, 0.08, 0.025};
+  scene.surfaces.push_back(rug);
+  auto small_box = [&](const std::string& name, const Eigen::Vector3d& centre, const Eigen::Vector3d& size,
+                       uint32_t seed_value, double mean) {
+    BoxSpec box;
+    box.name = name;
+    box.world_from_box = Rigid3d(Eigen::Quaterniond::Identity(), centre);
+    box.size_m = size;
+    box.texture = Texture(seed_value, "noise", mean);
+    box.texture.texel_m = 0.002;
+    scene.boxes.push_back(box);
+  };
+  small_box("radiator", {-2.94, -0.4, 0.45}, {0.1, 1.1, 0.55}, 208, 0.85);
+  small_box("clock", {2.98, 1.2, 2.0}, {0.04, 0.3, 0.3}, 209, 0.25);
+  small_box("switch_door", {-1.15, -2.24, 1.1}, {0.08, 0.02, 0.08}, 210, 0.9);
+  small_box("switch_desk", {0.2, 2.24, 1.1}, {0.08, 0.02, 0.08}, 211, 0.9);
+  small_box("socket_east", {2.99, 0.6, 0.3}, {0.02, 0.08, 0.08}, 212, 0.9);
+
+  // A bright window on the west wall and the daylight it lets in; a lamp over desk A.
+  SurfaceSpec window;
+  window.name = "window";
+  Eigen::Matrix3d window_axes;
+  window_axes << Eigen::Vector3d(0, -1, 0), Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, 0);
+  window.world_from_surface = Rigid3d(Eigen::Quaterniond(window_axes), Eigen::Vector3d(-2.995, -0.4, 1.6));
+  window.width_m = 1.3;
+  window.height_m = 1.2;
+  window.texture = Texture(206, "noise", 0.8);
+  window.emission = 1.2;
+  scene.surfaces.push_back(window);
+  scene.render.ambient = 0.35;
+  scene.render.lights = {{Eigen::Vector3d(-2.3, -0.4, 1.6), 1.4}, {Eigen::Vector3d(-2.2, 2.0, 1.45), 0.55}};
+  scene.render.noise_sigma = 2.5;
+  scene.render.motion_blur_samples = 5;  // smooth streaks at 200 deg/s, not ghosts
+  scene.render.exposure_s = 0.01;
+  scene.jitter.rotation_deg = 0.6;
+  scene.jitter.translation_m = 0.003;
+
+  const Eigen::Vector3d eye_a = desk_a + Eigen::Vector3d(0.0, -0.95, 0.55);
+  const Eigen::Vector3d eye_b = desk_b + Eigen::Vector3d(-0.8, 0.0, 0.85);  // standing
+  const Eigen::Vector3d at_a = desk_a + Eigen::Vector3d(0.0, 0.05, 0.0), at_b = desk_b;
+  scene.camera_path = {
+      Waypoint(0.0, eye_a, at_a),
+      Waypoint(1.3, eye_a + Eigen::Vector3d(0.08, 0.03, 0.0), at_a + Eigen::Vector3d(0.2, 0.0, 0.0)),
+      Waypoint(2.6, eye_a + Eigen::Vector3d(-0.05, 0.0, 0.02), at_a + Eigen::Vector3d(-0.2, -0.05, 0.0)),
+      // A glance east across the room (the plain wall, the clock, desk B far away) and back.
+      Heading(3.1, eye_a + Eigen::Vector3d(0.02, 0.0, 0.01), 40.0, 15.0),
+      Heading(3.45, eye_a + Eigen::Vector3d(0.04, -0.02, 0.02), 90.0, 8.0),
+      Heading(4.3, eye_a + Eigen::Vector3d(0.03, -0.01, 0.02), 60.0, 12.0),
+      Waypoint(4.9, eye_a, at_a),
+      Waypoint(6.4, eye_a + Eigen::Vector3d(0.05, 0.02, 0.0), at_a + Eigen::Vector3d(0.15, 0.05, 0.0)),
+      // Up and across the room to desk B, turning while walking.
+      Heading(7.3, eye_a + Eigen::Vector3d(0.1, -0.1, 0.3), 55.0, 20.0),
+      Heading(8.4, Eigen::Vector3d(-0.5, 0.55, 1.62), 105.0, 12.0),
+      Heading(9.6, Eigen::Vector3d(0.9, -0.3, 1.6), 100.0, 20.0),
+      Waypoint(10.7, eye_b, at_b),
+      Waypoint(11.6, eye_b + Eigen::Vector3d(0.04, 0.1, 0.0), at_b + Eigen::Vector3d(0.0, 0.2, 0.0)),
+      Waypoint(12.2, eye_b + Eigen::Vector3d(0.0, -0.05, 0.02), at_b + Eigen::Vector3d(0.0, -0.25, 0.0)),
+      // A glance left at the window across the room, back to the desk, then the walk to A.
+      Heading(12.95, eye_b, 25.0, 10.0),
+      Heading(13.55, eye_b + Eigen::Vector3d(-0.02, 0.02, 0.0), -35.0, 5.0),
+      Heading(14.25, eye_b + Eigen::Vector3d(-0.02, 0.0, 0.0), 40.0, 20.0),
+      Waypoint(14.9, eye_b, at_b),
+      Heading(15.75, eye_b + Eigen::Vector3d(-0.15, 0.05, 0.0), 10.0, 15.0),
+      Heading(16.85, Eigen::Vector3d(0.6, 0.1, 1.6), -55.0, 15.0),
+      Heading(18.0, Eigen::Vector3d(-0.9, 0.75, 1.55), -30.0, 30.0),
+      Waypoint(18.8, eye_a + Eigen::Vector3d(0.05, 0.0, 0.05), at_a),
+      Waypoint(19.5, eye_a + Eigen::Vector3d(-0.06, 0.03, 0.0), at_a + Eigen::Vector3d(-0.15, 0.0, 0.0)),
+      Waypoint(20.0, eye_a + Eigen::Vector3d(0.04, 0.0, 0.0), at_a + Eigen::Vector3d(0.1, 0.05, 0.0)),
+  };
+  scene.frames = 600;
+  return scene;
+}
+
 const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
   static const std::map<std::string, std::function<Scene(uint32_t)>> registry = {
       {"desk_loop", DeskLoop},         {"two_stations", TwoStations},
@@ -372,6 +527,7 @@ const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
       {"low_texture", LowTexture},     {"no_markers", NoMarkers},
       {"marker_sizes", MarkerSizes},   {"room_loop", RoomLoop},
       {"marker_board", MarkerBoard},   {"late_markers", LateMarkers},
+      {"room_walk", RoomWalk},
       {"two_stations_low_parallax", TwoStationsLowParallax},
   };
   return registry;

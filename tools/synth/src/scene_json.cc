@@ -89,6 +89,8 @@ json SceneToJson(const Scene& scene) {
                              {"width_m", s.width_m},
                              {"height_m", s.height_m},
                              {"texture", TextureJson(s.texture)}});
+  for (size_t i = 0; i < scene.surfaces.size(); ++i)
+    if (scene.surfaces[i].emission != 0.0) j["surfaces"][i]["emission"] = scene.surfaces[i].emission;
   j["boxes"] = json::array();
   for (const BoxSpec& b : scene.boxes)
     j["boxes"].push_back({{"name", b.name},
@@ -123,6 +125,13 @@ json SceneToJson(const Scene& scene) {
                  {"marker_white", r.marker_white},
                  {"quiet_zone_cells", r.quiet_zone_cells},
                  {"light", r.light}};
+  // Written only when used, so scenes without point lights keep their files.
+  if (!r.lights.empty()) {
+    j["render"]["ambient"] = r.ambient;
+    j["render"]["lights"] = json::array();
+    for (const LightSpec& light : r.lights)
+      j["render"]["lights"].push_back({{"position_m", VectorJson(light.position_m)}, {"intensity", light.intensity}});
+  }
   return j;
 }
 
@@ -154,6 +163,7 @@ Scene SceneFromJson(const json& j) {
     sf.Get("width_m", &s.width_m);
     sf.Get("height_m", &s.height_m);
     if (const json* t = sf.Child("texture")) s.texture = TextureFrom(*t, sf.Path("texture"));
+    sf.Get("emission", &s.emission);
     sf.Finish();
     return s;
   });
@@ -220,6 +230,15 @@ Scene SceneFromJson(const json& j) {
     rf.Get("marker_white", &r.marker_white);
     rf.Get("quiet_zone_cells", &r.quiet_zone_cells);
     rf.Get("light", &r.light);
+    rf.Get("ambient", &r.ambient);
+    r.lights = ArrayFrom<LightSpec>(rf, "lights", [](const json& lj, const std::string& p) {
+      LightSpec light;
+      Fields lf(lj, p);
+      light.position_m = VectorFrom(lf, "position_m", light.position_m);
+      lf.Get("intensity", &light.intensity);
+      lf.Finish();
+      return light;
+    });
     rf.Finish();
   }
   f.Finish();
@@ -262,6 +281,11 @@ void ValidateScene(const Scene& scene) {
     throw ConfigError("scene.render.supersampling must be in [1, 16]");
   if (scene.render.motion_blur_samples < 1) throw ConfigError("scene.render.motion_blur_samples must be >= 1");
   if (scene.render.noise_sigma < 0.0) throw ConfigError("scene.render.noise_sigma must be >= 0");
+  if (scene.render.ambient < 0.0) throw ConfigError("scene.render.ambient must be >= 0");
+  for (const LightSpec& light : scene.render.lights)
+    if (!(light.intensity >= 0.0)) throw ConfigError("scene.render.lights: intensity must be >= 0");
+  for (const SurfaceSpec& s : scene.surfaces)
+    if (!(s.emission >= 0.0)) throw ConfigError("scene surface '" + s.name + "': emission must be >= 0");
 }
 
 }  // namespace monotag::synth

@@ -212,13 +212,15 @@ void MonocularTracker::Track(const PreparedFrame& current, TrackedFrame* record)
            std::to_string(relocalized.inliers) + " inliers against keyframe " +
            std::to_string(keyframe.value()));
       reference_keyframe_ = keyframe;
-      velocity_ = Rigid3d();  // no motion model across a gap
-      last_pose_ = relocalized.camera_from_world;
+      // When the previous frame had a pose the motion since then is measured below (a fast
+      // turn the motion model missed); across a gap there is none.
+      if (lost_frames_ > 0) last_pose_ = relocalized.camera_from_world;
       tracked = relocalized;
     } else if (tracked.reason.empty()) {
       tracked.reason = relocalized.reason;
     }
   }
+  if (!tracked.ok && !seeded && ResumeInAnotherMap(current, record)) return;
   if (!tracked.ok) {
     record->reason = "lost_" + (tracked.reason.empty() ? std::string("no_evidence") : tracked.reason);
     record->marker_ids.clear();

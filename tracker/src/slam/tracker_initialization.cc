@@ -82,6 +82,8 @@ bool MonocularTracker::TryMarkerStart(const PreparedFrame& current, TrackedFrame
 void MonocularTracker::TryInitialize(const PreparedFrame& current, TrackedFrame* record) {
   record->reason = "not_initialized";
   if (!current.markers.empty() && TryMarkerStart(current, record)) return;
+  // A map the camera has been in before is better than a new one.
+  if (ResumeInAnotherMap(current, record)) return;
   if (!init_reference_ || current.frame - init_reference_->frame > options_.max_initialization_gap) {
     if (static_cast<int>(current.features.keypoints.size()) >= options_.min_initialization_matches)
       init_reference_ = current;

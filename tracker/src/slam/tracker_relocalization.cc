@@ -24,13 +24,24 @@ FrameTrackingResult MonocularTracker::Relocalize(const Map& map, const PreparedF
       *keyframe = id;
       return result;
     }
+  if (FrameTrackingResult result = RelocalizeByPlaces(map, current, recent, options_.relocalization_places, keyframe);
+      result.ok)
+    return result;
+  FrameTrackingResult failed;
+  failed.reason = "relocalization_failed";
+  return failed;
+}
+
+FrameTrackingResult MonocularTracker::RelocalizeByPlaces(const Map& map, const PreparedFrame& current,
+                                                        const std::vector<KeyFrameId>& tried, int places_to_try,
+                                                        KeyFrameId* keyframe) const {
   const auto index = place_index_.find(static_cast<int>(map.id().value()));
-  if (index != place_index_.end() && options_.relocalization_places > 0) {
+  if (index != place_index_.end() && places_to_try > 0) {
     std::vector<std::pair<double, KeyFrameId>> places;
     for (const auto& [k, score] : index->second.Scores(current.features.descriptors))
-      if (map.HasKeyFrame(k) && std::find(recent.begin(), recent.end(), k) == recent.end()) places.push_back({score, k});
+      if (map.HasKeyFrame(k) && std::find(tried.begin(), tried.end(), k) == tried.end()) places.push_back({score, k});
     std::stable_sort(places.begin(), places.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-    for (size_t i = 0; i < places.size() && static_cast<int>(i) < options_.relocalization_places; ++i)
+    for (size_t i = 0; i < places.size() && static_cast<int>(i) < places_to_try; ++i)
       if (FrameTrackingResult result = RelocalizeAgainst(map, current, places[i].second); result.ok) {
         *keyframe = places[i].second;
         return result;
@@ -39,6 +50,42 @@ FrameTrackingResult MonocularTracker::Relocalize(const Map& map, const PreparedF
   FrameTrackingResult failed;
   failed.reason = "relocalization_failed";
   return failed;
+}
+
+bool MonocularTracker::ResumeInAnotherMap(const PreparedFrame& current, TrackedFrame* record) {
+  if (options_.relocalization_other_map_places <= 0) return false;
+  // Metric maps first (they are what gets published), the latest first among each kind.
+  std::vector<int> order;
+  for (int metric = 1; metric >= 0; --metric)
+    for (int m = static_cast<int>(atlas_.maps().size()) - 1; m >= 0; --m) {
+      const Map& map = *atlas_.maps()[m];
+      if ((tracking_ && m == current_map_) || map.keyframes().empty() || map.metric() != (metric == 1)) continue;
+      order.push_back(m);
+    }
+  for (const int m : order) {
+    const Map& map = *atlas_.maps()[m];
+    KeyFrameId keyframe;
+    FrameTrackingResult found =
+        RelocalizeByPlaces(map, current, {}, options_.relocalization_other_map_places, &keyframe);
+    if (!found.ok) continue;
+    std::string source = "orb";
+    if (map.metric() && !current.markers.empty() && !RefineWithAnchors(map, current, &found, &source, record)) continue;
+    const std::string left = current_map_ >= 0 && current_map_ != m ? ", lost in " + MapName(current_map_) : "";
+    Emit(EventType::kRelocalization, current, m,
+         std::to_string(found.inliers) + " inliers against keyframe " + std::to_string(keyframe.value()) + left);
+    Map& target = *atlas_.maps()[m];
+    target.SetFrameAnchor(FrameId(current.frame),
+                          {keyframe, found.camera_from_world * target.keyframe(keyframe).camera_from_world.Inverse()});
+    CountVisibility(target, found);
+    record->map = m;
+    record->reason = "ok";
+    record->source = source;
+    record->inliers = found.inliers;
+    SetSupport(target, current, found.inlier_matches, found.camera_from_world, record);
+    StartTracking(m, keyframe, found.inliers, found.camera_from_world);
+    return true;
+  }
+  return false;
 }
 
 // EPnP RANSAC on the keyframe's map points matched to the frame, then tracking from there.

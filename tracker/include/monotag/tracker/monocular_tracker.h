@@ -166,6 +166,15 @@ class MonocularTracker {
   // tracking from that pose. Returns the tracking result (ok = relocalised).
   FrameTrackingResult Relocalize(const Map& map, const PreparedFrame& current, KeyFrameId* keyframe) const;
   FrameTrackingResult RelocalizeAgainst(const Map& map, const PreparedFrame& current, KeyFrameId keyframe) const;
+  // The `places_to_try` keyframes of `map` place recognition finds most like the frame
+  // (leaving out those already `tried`).
+  FrameTrackingResult RelocalizeByPlaces(const Map& map, const PreparedFrame& current,
+                                         const std::vector<KeyFrameId>& tried, int places_to_try,
+                                         KeyFrameId* keyframe) const;
+  // Lost, or about to start a new map: relocalisation in the Atlas's other maps (metric
+  // ones first). On success tracking goes on in that map; the map left behind stays as it
+  // is (it may merge later). True when the frame got a pose.
+  bool ResumeInAnotherMap(const PreparedFrame& current, TrackedFrame* record);
 
   Camera camera_;
   MonocularTrackerOptions options_;

@@ -299,6 +299,7 @@ struct MonocularTrackerOptions {
   AnchorMergeOptions anchor_merge;
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
   int relocalization_places = 5;       // then the best place-recognition candidates
+  int relocalization_other_map_places = 3;  // per other map of the Atlas, when lost there too
   int min_relocalization_inliers = 30;
   int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
   PlaceRecognitionOptions place_recognition;
@@ -335,6 +336,8 @@ void DeclareFields(V& v, MonocularTrackerOptions& o) {
           "recent keyframes tried after a loss ...");
   v.Field("relocalization_places", o.relocalization_places, AtLeast(0), "keyframes",
           "... then this many place-recognition candidates");
+  v.Field("relocalization_other_map_places", o.relocalization_other_map_places, AtLeast(0), "keyframes",
+          "lost: this many place-recognition candidates in each other map (0: stay in the map)");
   v.Field("final_bundle_iterations", o.final_bundle_iterations, AtLeast(0), "",
           "iterations of the final global bundle adjustment (0: none)");
   v.Field("loop_closure", o.loop.enabled, AnyValue(), "", "place-recognition loop closure");

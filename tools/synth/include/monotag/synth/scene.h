@@ -30,6 +30,9 @@ struct SurfaceSpec {
   double width_m = 1.0;   // along x
   double height_m = 1.0;  // along y
   TextureSpec texture;
+  // Light the surface gives off, added to the lit albedo (a window or a lamp shade); 0 for
+  // an ordinary surface. Values near or above 1 saturate the image.
+  double emission = 0.0;
 };
 
 struct BoxSpec {
@@ -85,6 +88,13 @@ struct CameraSpec {
   std::vector<double> distortion;  // model's OpenCV coefficients; empty = defaults
 };
 
+// A point light: a surface at distance d whose normal makes angle a with the light receives
+// intensity * cos(a) / d^2 on top of the ambient light.
+struct LightSpec {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  double intensity = 1.0;  // irradiance at 1 m, facing the light, relative to `light`
+};
+
 struct RenderSpec {
   int supersampling = 4;  // per axis, on pixels that contain an edge
   double noise_sigma = 1.5;  // grey levels
@@ -96,6 +106,10 @@ struct RenderSpec {
   double marker_white = 0.92;
   int quiet_zone_cells = 1;
   double light = 1.0;  // global gain
+  // With no point lights every surface is lit evenly (gain `light`); with some, a surface
+  // receives `ambient` plus each light's falloff, so brightness varies across the room.
+  double ambient = 1.0;
+  std::vector<LightSpec> lights;
 };
 
 struct Scene {
