@@ -27,6 +27,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
+find_package(yaml-cpp REQUIRED)  # Kalibr camchain files
 
 # Warnings per target, never global flags.
 add_library(monotag_warnings INTERFACE)
@@ -37,6 +38,7 @@ add_subdirectory(frontend)
 add_subdirectory(plugins)
 add_subdirectory(backend)
 add_subdirectory(tracker)
+add_subdirectory(calib)
 add_subdirectory(tools/eval)
 add_subdirectory(tools/output)
 add_subdirectory(tools/run)

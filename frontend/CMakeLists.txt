@@ -4,6 +4,7 @@ add_library(monotag_frontend
   src/calibration_io.cc
   src/corner_refinement.cc
   src/image_convert.cc
+  src/kalibr_camchain.cc
   src/marker_admission.cc
   src/marker_config.cc
   src/marker_detector.cc
@@ -18,4 +19,4 @@ target_include_directories(monotag_frontend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(monotag_frontend
   PUBLIC monotag::core nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_calib3d opencv_features2d opencv_aruco opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
-          monotag_warnings)
+          yaml-cpp monotag_warnings)

@@ -11,6 +11,7 @@ packages=(
   nlohmann-json3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev
+  libyaml-cpp-dev
   libgoogle-perftools-dev
   python3 python3-jsonschema
 )

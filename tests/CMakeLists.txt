@@ -30,6 +30,10 @@ monotag_add_test(synth_test
   SOURCES synth/scene_test.cc synth/renderer_exactness_test.cc
   LIBS monotag::synth monotag::frontend opencv_core opencv_aruco)
 
+monotag_add_test(calib_test
+  SOURCES calib/camera_calibration_test.cc
+  LIBS monotag::calib monotag::core opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
+
 monotag_add_test(eval_test
   SOURCES eval/evaluate_test.cc
   LIBS monotag::eval)

@@ -8,6 +8,7 @@
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/logging.h"
+#include "monotag/frontend/kalibr_camchain.h"
 
 #include <spdlog/spdlog.h>
 
@@ -195,6 +196,7 @@ Camera ReadCalibration(const std::string& path) {
   if (!std::filesystem::is_regular_file(path))
     throw IoError("calibration file '" + path + "' does not exist");
   if (std::filesystem::path(path).extension() == ".json") return ReadJsonCalibration(path);
+  if (const std::string text = ReadTextFile(path); LooksLikeKalibrCamchain(text)) return ReadKalibrCamchain(path, text);
 
   cv::FileStorage fs;
   try {

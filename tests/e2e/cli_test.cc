@@ -128,5 +128,47 @@ TEST(Cli, SynthAtAnotherFrameRateSamplesTheSamePath) {
   EXPECT_EQ(Monotag("synth --scenario desk_loop --fps 0 --out " + Temp("fps0").string()), 2);
 }
 
+// `monotag calib camera` on OpenCV's four ChArUco photos: a calibration that --calib reads,
+// a Kalibr camchain of the same camera, a report with the per-view errors, nothing
+// replaced without --force, and a folder with no board in it refused.
+TEST(Cli, CalibCameraWritesWhatARunReads) {
+  const fs::path dir = Temp("calib_camera");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string photos = std::string(MONOTAG_DATA_DIR) + "/opencv_charuco/img_0*.jpg";
+  const std::string command = "calib camera " + photos +
+                              " --board charuco --squares 5x7 --square-m 0.04 --marker-m 0.02 --dictionary DICT_6X6_250"
+                              " --model radtan --out " + (dir / "camera.yaml").string() + " --kalibr " +
+                              (dir / "camchain.yaml").string() + " --json " + (dir / "report.json").string() +
+                              " --coverage " + (dir / "coverage.png").string();
+  ASSERT_EQ(Monotag(command), 0);
+  const nlohmann::json report = ReadJson(dir / "report.json");
+  EXPECT_LT(report["rms_px"].get<double>(), 0.3);
+  EXPECT_EQ(report["views"].size(), 4u);
+  EXPECT_EQ(report["views_used"], 4);
+  for (const auto& view : report["views"]) EXPECT_GT(view["rms_px"].get<double>(), 0.0);
+  EXPECT_TRUE(fs::file_size(dir / "coverage.png") > 0);
+  std::string printed;
+  ASSERT_EQ(MonotagOutput("calib camera " + photos + " --out " + (dir / "camera.yaml").string(), &printed), 3);
+  EXPECT_NE(printed.find("--force"), std::string::npos) << printed;
+
+  // Both files carry the same camera (k3 fixed for Kalibr) and a run reads either.
+  const fs::path rec = Recording();
+  for (const char* file : {"camera.yaml", "camchain.yaml"}) {
+    const fs::path out = Temp(std::string("calib_run_") + file);
+    std::string log;
+    EXPECT_EQ(MonotagOutput("run " + rec.string() + " --mode markers --calib " + (dir / file).string() + " --out " +
+                                out.string() + " --force",
+                            &log),
+              0)
+        << log;
+  }
+  const fs::path empty = dir / "no_board";
+  fs::create_directories(empty);
+  fs::copy_file(std::string(MONOTAG_DATA_DIR) + "/opencv_charuco/singlemarkersoriginal.jpg", empty / "markers.jpg");
+  ASSERT_EQ(MonotagOutput("calib camera " + empty.string() + " --out " + (dir / "none.yaml").string(), &printed), 2);
+  EXPECT_NE(printed.find("found in 0 of 1 images"), std::string::npos) << printed;
+}
+
 }  // namespace
 }  // namespace monotag

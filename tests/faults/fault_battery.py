@@ -257,6 +257,10 @@ for name, text, words in [
     ("calib_yaml_no_matrix", "%YAML:1.0\nimage_width: 640\nimage_height: 480\n", ["camera_matrix"]),
     ("calib_yaml_width_text", "%YAML:1.0\nimage_width: wide\nimage_height: 480\n", ["image_width"]),
     ("calib_kalibr_camchain", "cam0:\n  camera_model: pinhole\n  intrinsics: [500, 500, 320, 240]\n", ["calibration"]),
+    ("calib_kalibr_omni", "cam0:\n  camera_model: omni\n  intrinsics: [500, 500, 320, 240]\n  resolution: [640, 480]\n",
+     ["omni", "cam0"]),
+    ("calib_kalibr_fov", "cam0:\n  distortion_model: fov\n  distortion_coeffs: [0.9]\n"
+     "  intrinsics: [500, 500, 320, 240]\n  resolution: [640, 480]\n", ["fov"]),
 ]:
     case(name, ["run", "{input}", "--mode", "markers", "--calib", "{calib}", "--out", "{out}"], 2, words,
          setup=calibration(text, "calib.yaml"))
@@ -544,6 +548,19 @@ case("detect_input_missing", ["detect", "{work}/nothing.png"], 3, ["does not exi
 case("detect_calib_other_resolution", ["detect", "{input}/images/000000.png", "--calib", "{calib}", "--markers",
                                        "{input}/markers.json"], 2, ["--calib-scale"],
      setup=json_calibration(image_size=[320, 240], camera_matrix=[250, 0, 159.5, 0, 250, 119.5, 0, 0, 1]))
+CHARUCO = ["--board", "charuco", "--squares", "5x7", "--square-m", "0.04", "--marker-m", "0.02"]
+case("calib_camera_image_missing", ["calib", "camera", "{work}/nothing.jpg", "--out", "{out}"], 3, ["does not exist"],
+     protect=())
+case("calib_camera_bad_squares", ["calib", "camera", "{data}/opencv_charuco", "--squares", "5by7", "--out", "{out}"], 2,
+     ["5by7", "5x7"], protect=())
+case("calib_camera_marker_larger_than_square", ["calib", "camera", "{data}/opencv_charuco", "--marker-m", "0.05",
+                                                "--out", "{out}"], 2, ["marker side"], protect=())
+case("calib_camera_unknown_model", ["calib", "camera", "{data}/opencv_charuco", "--model", "omni", "--out", "{out}"], 2,
+     ["omni"], protect=())
+case("calib_camera_no_board", ["calib", "camera", "{data}/opencv_charuco/singlemarkersoriginal.jpg", *CHARUCO,
+                               "--out", "{out}"], 2, ["found in 0 of 1"], protect=())
+case("calib_camera_out_exists", ["calib", "camera", "{data}/opencv_charuco", *CHARUCO, "--out", "{rec}/camera.yaml"], 3,
+     ["exists", "--force"], protect=("rec",))
 case("unknown_command", ["calibrate"], 2, ["calibrate"], protect=())
 case("no_command", [], 2, ["subcommand"], protect=())
 

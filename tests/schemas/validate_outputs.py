@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Runs `monotag run` in modes full, orb and markers on a short synthetic recording and on the
 real ArUco video (data/aruco_single), and validates every output file against
-docs/schemas/*.schema.json. Also checks that the schemas refuse a broken record, so that
+docs/schemas/*.schema.json, and the report of `monotag calib camera` on OpenCV's ChArUco
+photos. Also checks that the schemas refuse a broken record, so that
 a schema that accepts anything cannot pass.
 
 Usage: validate_outputs.py MONOTAG SOURCE_DIR WORK_DIR
@@ -95,6 +96,17 @@ def main():
         outputs.append(out)
     for out in outputs:
         print(f"{out}: {validate_output(store, out)} records valid")
+    report = os.path.join(work, "calibration.json")
+    run(monotag, "calib", "camera", os.path.join(source, "data", "opencv_charuco"), "--out",
+        os.path.join(work, "camera.yaml"), "--json", report)
+    check = validator(store, "camera_calibration.schema.json")
+    error = jsonschema.exceptions.best_match(check.iter_errors(json.load(open(report))))
+    if error:
+        raise SystemExit(f"{report}: {error.message} at {list(error.absolute_path)}")
+    broken = json.load(open(report))
+    broken["views"][0]["reason"] = "blurred"
+    assert not check.is_valid(broken), "an unknown view reason passed"
+    print(f"{report}: valid")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 # The `monotag` command line.
 add_executable(monotag
   main.cc
+  calib_command.cc
   config_command.cc
   detect_command.cc
   detection_drawing.cc
@@ -11,7 +12,7 @@ add_executable(monotag
 )
 target_link_libraries(monotag PRIVATE
   monotag::core monotag::frontend monotag::backend monotag::plugins monotag::tracker monotag::synth monotag::eval
-  monotag::run
+  monotag::run monotag::calib
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio monotag_warnings)
 # tcmalloc for the CLI: every keyframe builds and frees Ceres problems of ~20k residual

@@ -1,7 +1,8 @@
 #pragma once
 // Camera calibration files. Read: OpenCV YAML (camera_matrix, distortion_coefficients,
 // image_width, image_height, optional distortion_model), the JSON form
-// {image_size:[w,h], camera_matrix, dist_coeffs, model}, and EuRoC sensor.yaml.
+// {image_size:[w,h], camera_matrix, dist_coeffs, model}, EuRoC sensor.yaml, and Kalibr
+// camchain YAML (kalibr_camchain.h: its cam0).
 // Write: OpenCV YAML, readable by cv::FileStorage and by ReadCalibration.
 
 #include <string>
