@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "monotag/core/alignment.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_fields.h"
@@ -80,6 +81,29 @@ std::vector<int> ParseIds(const nlohmann::json& json, const std::string& where, 
   return ids;
 }
 
+// A marker's pose in its group from its four corners in the group frame (canonical order:
+// top-left, top-right, bottom-right, bottom-left seen from the printed face): the rigid fit
+// of the marker's own corners; corners that are not a square of `side_m` within 1 mm are
+// refused, naming the largest misfit.
+Rigid3d PoseFromCorners(const nlohmann::json& json, double side_m, const std::string& where) {
+  const std::string field = where + ".object_points_m";
+  if (!json.is_array() || json.size() != 4) throw ConfigError(field + ": expected 4 corners [x, y, z] in metres");
+  std::vector<Eigen::Vector3d> corners;
+  for (const auto& c : json) corners.push_back(Vector3FromJson(c, field));
+  if (!(side_m > 0.0)) throw ConfigError(where + ": side_m must be positive");
+  const double h = side_m / 2;
+  const std::vector<Eigen::Vector3d> own = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
+  const std::optional<Sim3d> fit = AlignUmeyama(own, corners, false);
+  if (!fit) throw ConfigError(field + ": the corners are degenerate (collinear or repeated)");
+  const Rigid3d group_from_marker(fit->rotation, fit->translation);
+  double worst = 0.0;
+  for (size_t k = 0; k < 4; ++k) worst = std::max(worst, (group_from_marker * own[k] - corners[k]).norm());
+  if (worst > 1e-3)
+    throw ConfigError(field + ": the corners are not a square of side " + std::to_string(side_m) +
+                      " m in the canonical order (a corner is " + std::to_string(1000 * worst) + " mm off)");
+  return group_from_marker;
+}
+
 RigidMarkerGroup ReadLayout(const std::string& path, const std::string& where) {
   if (!fs::is_regular_file(path)) throw IoError(where + ": layout file '" + path + "' does not exist");
   const nlohmann::json json = ParseJsonFile(path);
@@ -101,10 +125,12 @@ RigidMarkerGroup ReadLayout(const std::string& path, const std::string& where) {
     mf.Get("side_m", &m.side_m);
     const nlohmann::json* pose = mf.Child("body_from_marker");
     if (!pose) pose = mf.Child("board_from_marker");
+    const nlohmann::json* object_points = mf.Child("object_points_m");
     mf.Child("corners_body_m");  // informative, derived from the pose
     mf.Finish();
-    if (!pose) throw ConfigError(mwhere + ": needs 'body_from_marker'");
-    m.group_from_marker = PoseFromJson(*pose, mwhere);
+    if (pose && object_points) throw ConfigError(mwhere + ": give 'body_from_marker' or 'object_points_m', not both");
+    if (!pose && !object_points) throw ConfigError(mwhere + ": needs 'body_from_marker' or 'object_points_m'");
+    m.group_from_marker = pose ? PoseFromJson(*pose, mwhere) : PoseFromCorners(*object_points, m.side_m, mwhere);
     group.markers.push_back(m);
   }
   return group;
@@ -193,6 +219,9 @@ MarkerConfig ParseMarkerConfig(const nlohmann::json& json, const std::string& ba
       const nlohmann::json* ids = gf.Child("ids");
       gf.Finish();
       if (group_name.empty()) throw ConfigError(where + ": needs a 'name'");
+      for (const auto* groups : {&config.boards, &config.constellations})
+        for (const RigidMarkerGroup& g : *groups)
+          if (g.name == group_name) throw ConfigError(where + ": the name '" + group_name + "' is used twice");
       if (layout.empty()) throw ConfigError(where + ": needs a 'layout' file");
       const fs::path layout_path = fs::path(layout).is_absolute() ? fs::path(layout) : fs::path(base_dir) / layout;
       RigidMarkerGroup group = ReadLayout(layout_path.string(), where);

@@ -92,3 +92,46 @@ TEST(MarkerConfig, IdsBeyondTheDictionaryAreRefusedBeforeExpansion) {
 
 }  // namespace
 }  // namespace monotag
+
+namespace monotag {
+namespace {
+
+// A layout may give a marker's four corners in the body frame instead of its pose: the
+// pose is their rigid fit, and corners that are no square of the declared side are refused.
+TEST(MarkerConfig, ALayoutMarkerMayBeGivenByItsCorners) {
+  // Marker 11 of kLayout: rotated 90 deg about y, at x = 0.03; its corners in the body frame.
+  Write("corners.json", R"({"schema":"monotag.constellation/1","name":"left","markers":[
+    {"id":10,"side_m":0.03,"body_from_marker":{"t_m":[0,0,0.02],"q_wxyz":[1,0,0,0]}},
+    {"id":11,"side_m":0.03,"object_points_m":[[0.03,0.015,0.015],[0.03,0.015,-0.015],[0.03,-0.015,-0.015],[0.03,-0.015,0.015]]}]})");
+  const MarkerConfig config = ReadMarkerConfig(Write("markers.json", R"({"dictionary":"DICT_4X4_50",
+    "constellations":[{"name":"left","layout":"corners.json"}]})"));
+  Write("left.json", kLayout);
+  const MarkerConfig posed = ReadMarkerConfig(Write("markers_posed.json", R"({"dictionary":"DICT_4X4_50",
+    "constellations":[{"name":"left","layout":"left.json"}]})"));
+  const Rigid3d& from_corners = config.constellations[0].markers[1].group_from_marker;
+  const Rigid3d& from_pose = posed.constellations[0].markers[1].group_from_marker;
+  EXPECT_LT((from_corners.translation - from_pose.translation).norm(), 1e-9);
+  EXPECT_LT(from_corners.rotation.angularDistance(from_pose.rotation), 1e-6);
+
+  Write("bad_square.json", R"({"name":"left","markers":[
+    {"id":10,"side_m":0.04,"object_points_m":[[0,0.015,0.015],[0,0.015,-0.015],[0,-0.015,-0.015],[0,-0.015,0.015]]}]})");
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","constellations":[{"name":"left","layout":"bad_square.json"}]})")
+                .find("not a square of side 0.04"),
+            std::string::npos);
+  Write("both.json", R"({"name":"left","markers":[{"id":10,"side_m":0.03,"body_from_marker":{"t_m":[0,0,0],"q_wxyz":[1,0,0,0]},
+    "object_points_m":[[0,0,0],[1,0,0],[1,1,0],[0,1,0]]}]})");
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","constellations":[{"name":"left","layout":"both.json"}]})")
+                .find("not both"),
+            std::string::npos);
+  Write("three.json", R"({"name":"left","markers":[{"id":10,"side_m":0.03,"object_points_m":[[0,0,0],[1,0,0],[1,1,0]]}]})");
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","constellations":[{"name":"left","layout":"three.json"}]})")
+                .find("expected 4 corners"),
+            std::string::npos);
+  Write("right.json", R"({"name":"right","markers":[{"id":20,"side_m":0.03,"body_from_marker":{"t_m":[0,0,0],"q_wxyz":[1,0,0,0]}}]})");
+  EXPECT_NE(ConfigError(R"({"dictionary":"DICT_4X4_50","constellations":[{"name":"left","layout":"left.json"},
+      {"name":"left","layout":"right.json"}]})").find("used twice"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace monotag

@@ -94,8 +94,23 @@ def main():
         run(monotag, "run", os.path.join(aruco, "video.avi"), "--calib", os.path.join(aruco, "intrinsics.yml"),
             "--markers", os.path.join(aruco, "markers.json"), "--mode", mode, "--out", out)
         outputs.append(out)
+    wrist_rec = os.path.join(work, "wrist_rec")
+    run(monotag, "synth", "--scenario", "wrist_dynamic", "--frames", "60", "--out", wrist_rec)
+    for mode in ("full", "markers"):
+        out = os.path.join(work, f"wrist_{mode}")
+        run(monotag, "run", wrist_rec, "--mode", mode, "--out", out)
+        outputs.append(out)
+        records = [json.loads(line) for line in open(os.path.join(out, "frames.jsonl"))]
+        assert any(r["wrists"]["right"]["valid"] for r in records), f"{out}: no wrist pose to validate"
     for out in outputs:
         print(f"{out}: {validate_output(store, out)} records valid")
+    layout_check = validator(store, "constellation.schema.json")
+    layout = json.load(open(os.path.join(wrist_rec, "constellations", "right.json")))
+    error = jsonschema.exceptions.best_match(layout_check.iter_errors(layout))
+    if error:
+        raise SystemExit(f"{wrist_rec}/constellations/right.json: {error.message} at {list(error.absolute_path)}")
+    del layout["markers"][0]["body_from_marker"]
+    assert not layout_check.is_valid(layout), "a layout marker without a pose or corners passed"
     report = os.path.join(work, "calibration.json")
     run(monotag, "calib", "camera", os.path.join(source, "data", "opencv_charuco"), "--out",
         os.path.join(work, "camera.yaml"), "--json", report)

@@ -38,11 +38,13 @@ nlohmann::json CameraJson(const CameraRecord& c) {
 
 }  // namespace
 
-void FrameLog::Add(int64_t frame, TimestampNs timestamp_ns, std::vector<MarkerRecord> markers) {
+void FrameLog::Add(int64_t frame, TimestampNs timestamp_ns, std::vector<MarkerRecord> markers,
+                   std::vector<WristMeasurement> wrists) {
   FrameRecord record;
   record.frame = frame;
   record.timestamp_ns = timestamp_ns;
   record.markers = std::move(markers);
+  for (WristMeasurement& w : wrists) record.wrists.push_back({std::move(w), false, Rigid3d()});
   records_.push_back(std::move(record));
 }
 
@@ -54,7 +56,30 @@ void FrameLog::AttachCameras(const std::vector<CameraRecord>& cameras) {
                                                              std::to_string(cameras[i].frame) + " for frame " +
                                                              std::to_string(records_[i].frame));
     records_[i].camera = cameras[i];
+    const CameraRecord& c = records_[i].camera;
+    for (WristRecord& wrist : records_[i].wrists) {
+      wrist.in_world = wrist.measured.valid && c.valid && c.metric_state == "metric";
+      wrist.world_from_body = wrist.in_world ? c.world_from_camera * wrist.measured.camera_from_body : Rigid3d();
+    }
   }
+}
+
+std::vector<int> FrameLog::ReevaluateWristShortGaps(const std::vector<RigidMarkerGroup>& constellations,
+                                                   const WristOptions& options) {
+  std::vector<int> changed;
+  for (size_t c = 0; c < constellations.size(); ++c) {
+    WristSequence sequence;
+    for (FrameRecord& record : records_) {
+      MONOTAG_CHECK(record.wrists.size() == constellations.size(), "frame log: wrists of another configuration");
+      sequence.times.push_back(record.timestamp_ns);
+      std::vector<const AdmittedMarker*> markers;
+      for (const MarkerRecord& m : record.markers) markers.push_back(&m.admission);
+      sequence.markers.push_back(std::move(markers));
+      sequence.measurements.push_back(&record.wrists[c].measured);
+    }
+    changed.push_back(ReevaluateShortGaps(constellations[c], sequence, options));
+  }
+  return changed;
 }
 
 nlohmann::json FrameRecordToJson(const FrameRecord& record) {
@@ -71,12 +96,23 @@ nlohmann::json FrameRecordToJson(const FrameRecord& record) {
                        {"ambiguity", MarkerAmbiguityName(a.ambiguity)},
                        {"rms_px", Round(a.rms_px, 1e4)}});
   }
+  nlohmann::json wrists = nlohmann::json::object();
+  for (const WristRecord& w : record.wrists) {
+    const WristMeasurement& m = w.measured;
+    wrists[m.name] = {{"valid", m.valid},
+                      {"camera_from_body", m.valid ? PoseToJson(m.camera_from_body) : nlohmann::json()},
+                      {"world_from_body", w.in_world ? PoseToJson(w.world_from_body) : nlohmann::json()},
+                      {"marker_ids", m.marker_ids},
+                      {"rms_px", Round(m.rms_px, 1e4)},
+                      {"source", m.valid ? nlohmann::json(m.source) : nlohmann::json()},
+                      {"reason", m.reason}};
+  }
   return {{"schema", "monotag.frame/1"},
           {"frame", record.frame},
           {"timestamp_s", NsToSeconds(record.timestamp_ns)},
           {"camera", CameraJson(record.camera)},
           {"markers", markers},
-          {"wrists", nlohmann::json::object()}};
+          {"wrists", wrists}};
 }
 
 }  // namespace monotag

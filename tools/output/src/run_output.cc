@@ -48,6 +48,16 @@ void RunOutput::WriteTrajectories(const FrameLog& log, const std::vector<Publish
     for (const FrameRecord& r : log.records())
       if (r.camera.valid && r.camera.map_id == map.map_id) trajectory.push_back({r.timestamp_ns, r.camera.world_from_camera});
     WriteTumTrajectory(path() + "/maps/" + map.map_id + ".tum", trajectory);
+    // Each constellation in the same map's world: maps/<map>.<name>.tum.
+    const size_t constellations = log.empty() ? 0 : log.records().front().wrists.size();
+    for (size_t c = 0; c < constellations; ++c) {
+      Trajectory body;
+      for (const FrameRecord& r : log.records())
+        if (r.camera.valid && r.camera.map_id == map.map_id && r.wrists[c].in_world)
+          body.push_back({r.timestamp_ns, r.wrists[c].world_from_body});
+      WriteTumTrajectory(path() + "/maps/" + map.map_id + "." + log.records().front().wrists[c].measured.name + ".tum",
+                         body);
+    }
   }
 }
 

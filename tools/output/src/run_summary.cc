@@ -24,6 +24,30 @@ std::string NoPoseBecause(const std::map<std::string, int>& invalid_reasons, con
   return "the monocular initialisation never succeeded";
 }
 
+// Per constellation: frames where any of its markers was detected, where its pose was
+// measured, and where it is in the world (a valid metric camera pose too), with the
+// reasons of the frames that saw it without a pose.
+nlohmann::json WristYields(const FrameLog& log) {
+  nlohmann::json yields = nlohmann::json::object();
+  if (log.empty()) return yields;
+  for (size_t c = 0; c < log.records().front().wrists.size(); ++c) {
+    int seen = 0, measured = 0, in_world = 0;
+    std::map<std::string, int> reasons;
+    for (const FrameRecord& r : log.records()) {
+      const WristRecord& w = r.wrists[c];
+      seen += w.measured.reason != "not_seen";
+      measured += w.measured.valid;
+      in_world += w.in_world;
+      if (!w.measured.valid && w.measured.reason != "not_seen") ++reasons[w.measured.reason];
+    }
+    const double n = static_cast<double>(log.size());
+    yields[log.records().front().wrists[c].measured.name] = {
+        {"frames_seen", seen},         {"frames_measured", measured},     {"frames_in_world", in_world},
+        {"measured_fraction", measured / n}, {"in_world_fraction", in_world / n}, {"unmeasured_reasons", reasons}};
+  }
+  return yields;
+}
+
 }  // namespace
 
 nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, const Publication& publication) {
@@ -92,6 +116,7 @@ nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, co
         frames_with_admitted > 0 ? static_cast<double>(valid) / frames_with_admitted : 0.0;
   }
   if (valid == 0) summary["no_pose_because"] = NoPoseBecause(invalid_reasons, run.mode);
+  summary["wrists"] = WristYields(log);
   return summary;
 }
 

@@ -110,6 +110,7 @@ FrameMarkerResult MarkerFrontEnd::Process(const RecordingFrame& frame, const Cam
     result.quads.push_back(m.detection.corners_px);
     result.records.push_back({m, RoleName(role)});
   }
+  result.wrists = MeasureWrists(camera, admitted, config.constellations);
   return result;
 }
 

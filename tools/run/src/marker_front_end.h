@@ -32,6 +32,7 @@ struct FrameMarkerResult {
   std::vector<AdmittedMarker> static_markers;  // anchors and board members, branch history applied
   std::vector<MarkerRecord> records;           // every detection, for frames.jsonl
   std::vector<std::array<Eigen::Vector2d, 4>> quads;  // every detection: kept out of ORB
+  std::vector<WristMeasurement> wrists;               // one per declared constellation
 };
 
 class MarkerFrontEnd {

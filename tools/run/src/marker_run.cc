@@ -16,6 +16,7 @@ namespace {
 struct MarkerFrame {
   FrameMarkers statics;  // the reconstruction's input
   std::vector<MarkerRecord> records;
+  std::vector<WristMeasurement> wrists;
 };
 
 }  // namespace
@@ -32,10 +33,11 @@ void RunMarkerMode(const RunArgs& args, RunConfig config, Recording recording) {
   const auto prepare = [&](RecordingFrame* frame) {
     if (!camera) camera = recording.camera->ForImageSize(frame->image.width, frame->image.height, args.calib_scale);
     FrameMarkerResult seen = front_end.Process(*frame, *camera);
-    return MarkerFrame{{frame->index, frame->timestamp_ns, std::move(seen.static_markers)}, std::move(seen.records)};
+    return MarkerFrame{{frame->index, frame->timestamp_ns, std::move(seen.static_markers)}, std::move(seen.records),
+                       std::move(seen.wrists)};
   };
   const auto consume = [&](MarkerFrame* f) {
-    log.Add(f->statics.frame, f->statics.timestamp_ns, std::move(f->records));
+    log.Add(f->statics.frame, f->statics.timestamp_ns, std::move(f->records), std::move(f->wrists));
     frames.push_back(std::move(f->statics));
   };
   ForEachFrame<MarkerFrame>(recording.frames.get(), FrameRangeOf(args.frames), setup.config.threads, "markers",
@@ -55,6 +57,7 @@ void RunMarkerMode(const RunArgs& args, RunConfig config, Recording recording) {
   const Stopwatch export_watch;
   const Publication publication =
       PublishMarkerRun(*camera, frames, result, setup.config.reconstruction.max_frame_rms_px);
+  log.ReevaluateWristShortGaps(setup.markers.constellations);
   log.AttachCameras(publication.cameras);
   output.WriteFrames(log);
   output.WriteTrajectories(log, publication.maps);

@@ -21,6 +21,7 @@ struct FrontEndFrame {
   int64_t frame = 0;
   TimestampNs timestamp_ns = 0;
   std::vector<MarkerRecord> markers;
+  std::vector<WristMeasurement> wrists;
   PreparedFrame prepared;
   double reading_and_markers_s = 0.0;
 };
@@ -86,6 +87,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
       FrameMarkerResult seen = front_end->Process(*frame, *camera);
       input = MakeFrameMarkerInput(seen.static_markers, std::move(seen.quads), config.tracker.metric);
       f.markers = std::move(seen.records);
+      f.wrists = std::move(seen.wrists);
     }
     f.reading_and_markers_s = watch.Seconds();
     f.prepared = tracker->PrepareFrame(frame->index, frame->timestamp_ns, frame->image, front_end ? &input : nullptr);
@@ -93,7 +95,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
   };
   const auto consume = [&](FrontEndFrame* f) {
     timings.reading_and_markers_s += f->reading_and_markers_s;
-    log.Add(f->frame, f->timestamp_ns, std::move(f->markers));
+    log.Add(f->frame, f->timestamp_ns, std::move(f->markers), std::move(f->wrists));
     ScopedTimer timer(&timings.tracking_s);
     tracker->ProcessPrepared(std::move(f->prepared));
   };
@@ -109,6 +111,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
 
   const Stopwatch export_watch;
   const Publication publication = PublishTrackedRun(*tracker, config.publish_arbitrary_scale);
+  if (setup) log.ReevaluateWristShortGaps(setup->markers.constellations);
   log.AttachCameras(publication.cameras);
   output.WriteFrames(log);
   output.WriteTrajectories(log, publication.maps);

@@ -11,6 +11,7 @@
 #include "monotag/core/time.h"
 #include "monotag/frontend/marker_admission.h"
 #include "monotag/tracker/publication.h"
+#include "monotag/tracker/wrist_poses.h"
 
 namespace monotag {
 
@@ -19,19 +20,34 @@ struct MarkerRecord {
   std::string role;  // anchor, board, wrist, undeclared
 };
 
+// A wrist constellation in one frame: measured in the camera, and in the world when the
+// frame has a valid metric camera pose.
+struct WristRecord {
+  WristMeasurement measured;
+  bool in_world = false;
+  Rigid3d world_from_body;
+};
+
 struct FrameRecord {
   int64_t frame = 0;
   TimestampNs timestamp_ns = 0;
   CameraRecord camera;
   std::vector<MarkerRecord> markers;
+  std::vector<WristRecord> wrists;  // one per declared constellation
 };
 
 class FrameLog {
  public:
   // Frames in input order.
-  void Add(int64_t frame, TimestampNs timestamp_ns, std::vector<MarkerRecord> markers = {});
+  void Add(int64_t frame, TimestampNs timestamp_ns, std::vector<MarkerRecord> markers = {},
+           std::vector<WristMeasurement> wrists = {});
   // One camera block per record, in the same frames; a mismatch is a broken invariant.
+  // Wrists measured in a frame with a valid metric camera pose get their world pose.
   void AttachCameras(const std::vector<CameraRecord>& cameras);
+  // The offline wrist pass (wrist_poses.h), before AttachCameras: returns the frames
+  // re-evaluated per constellation.
+  std::vector<int> ReevaluateWristShortGaps(const std::vector<RigidMarkerGroup>& constellations,
+                                            const WristOptions& options = {});
 
   const std::vector<FrameRecord>& records() const { return records_; }
   size_t size() const { return records_.size(); }
