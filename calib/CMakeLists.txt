@@ -3,9 +3,10 @@
 add_library(monotag_calib
   src/calibration_board.cc
   src/camera_calibration.cc
+  src/constellation_calibration.cc
 )
 add_library(monotag::calib ALIAS monotag_calib)
 target_include_directories(monotag_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_calib
-  PUBLIC monotag::core
+  PUBLIC monotag::core monotag::tracker
   PRIVATE monotag::frontend opencv_core opencv_imgproc opencv_calib3d opencv_aruco spdlog::spdlog monotag_warnings)

@@ -111,6 +111,16 @@ def main():
         raise SystemExit(f"{wrist_rec}/constellations/right.json: {error.message} at {list(error.absolute_path)}")
     del layout["markers"][0]["body_from_marker"]
     assert not layout_check.is_valid(layout), "a layout marker without a pose or corners passed"
+    fixture = os.path.join(work, "fixture")
+    run(monotag, "synth", "--scenario", "wrist_fixture", "--frames", "120", "--out", fixture)
+    found, found_report = os.path.join(work, "right.json"), os.path.join(work, "right_report.json")
+    run(monotag, "calib", "constellation", fixture, "--ids", "20-24", "--side-m", "0.03", "--name", "right",
+        "--out", found, "--json", found_report)
+    for path, name in ((found, "constellation.schema.json"), (found_report, "constellation_calibration.schema.json")):
+        error = jsonschema.exceptions.best_match(validator(store, name).iter_errors(json.load(open(path))))
+        if error:
+            raise SystemExit(f"{path}: {error.message} at {list(error.absolute_path)}")
+        print(f"{path}: valid")
     report = os.path.join(work, "calibration.json")
     run(monotag, "calib", "camera", os.path.join(source, "data", "opencv_charuco"), "--out",
         os.path.join(work, "camera.yaml"), "--json", report)

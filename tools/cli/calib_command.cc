@@ -5,11 +5,18 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
 #include "monotag/calib/camera_calibration.h"
+#include "monotag/calib/constellation_calibration.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/frontend/marker_dictionary.h"
+#include "monotag/frontend/recording.h"
+#include "monotag/plugins/detector_registry.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/logging.h"
@@ -160,10 +167,107 @@ void RunCalibCamera(CalibCameraArgs args) {
   if (!args.coverage.empty()) WriteCoveragePicture(args.coverage, views, result, args.options);
 }
 
+struct CalibConstellationArgs {
+  std::string input;
+  std::string calib;
+  std::string dictionary = "DICT_4X4_50";
+  std::string ids;
+  double side_m = 0.0;
+  std::string name;
+  int origin = -1;
+  std::string out;
+  std::string json;
+  bool force = false;
+};
+
+// "20-24,30" -> {20, 21, 22, 23, 24, 30}.
+std::vector<int> ParseIdList(const std::string& text, int dictionary_size) {
+  std::vector<int> ids;
+  std::stringstream items(text);
+  std::string item;
+  while (std::getline(items, item, ',')) {
+    int first = 0, last = 0;
+    char dash = 0, extra = 0;
+    const int read = std::sscanf(item.c_str(), "%d%c%d%c", &first, &dash, &last, &extra);
+    if (read == 1) {
+      last = first;
+    } else if (read != 3 || dash != '-' || last < first) {
+      throw ConfigError("calib constellation: --ids '" + text + "' must look like 20-24,30");
+    }
+    if (first < 0 || last >= dictionary_size)
+      throw ConfigError("calib constellation: id " + std::to_string(first < 0 ? first : last) +
+                        " is not in the dictionary (0.." + std::to_string(dictionary_size - 1) + ")");
+    for (int id = first; id <= last; ++id) ids.push_back(id);
+  }
+  if (ids.empty()) throw ConfigError("calib constellation: --ids names no marker");
+  return ids;
+}
+
+void RunCalibConstellation(const CalibConstellationArgs& args) {
+  if (!(args.side_m > 0.0)) throw ConfigError("calib constellation: --side-m must be positive");
+  if (args.name.empty()) throw ConfigError("calib constellation: --name is required");
+  RefuseToOverwrite(args.out, args.force);
+  RefuseToOverwrite(args.json, args.force);
+  const std::vector<int> ids = ParseIdList(args.ids, MarkerDictionarySize(args.dictionary));
+  std::map<int, double> sides;
+  for (int id : ids) sides[id] = args.side_m;
+  Recording recording = OpenRecording(args.input, FrameSourceOptions{}, args.calib);
+  if (!recording.camera) throw ConfigError("calib constellation: '" + args.input + "' has no calibration: give --calib");
+  const auto detector = CreateMarkerDetector("aruco", {{"dictionary", args.dictionary}});
+  AdmissionOptions admission;
+  admission.cells = MakeMarkerPattern(args.dictionary, 0).cells;
+  std::optional<Camera> camera;
+  std::vector<FrameMarkers> frames;
+  RecordingFrame frame;
+  while (recording.frames->Next(&frame)) {
+    if (!camera) camera = recording.camera->ForImageSize(frame.image.width, frame.image.height, false);
+    FrameMarkers markers{frame.index, frame.timestamp_ns, {}};
+    for (const MarkerDetection& d : detector->Detect(frame.image))
+      if (sides.count(d.id)) markers.markers.push_back(AdmitMarker(d, sides.at(d.id), *camera, frame.image, admission));
+    frames.push_back(std::move(markers));
+  }
+  if (!camera) throw IoError("calib constellation: '" + args.input + "' has no frames");
+  calib::ConstellationCalibrationOptions options;
+  options.origin_marker = args.origin;
+  const calib::ConstellationLayout layout = calib::CalibrateConstellation(*camera, frames, sides, options);
+
+  nlohmann::json file = {{"schema", "monotag.constellation/1"}, {"name", args.name}, {"dictionary", args.dictionary},
+                         {"markers", nlohmann::json::array()}};
+  for (const auto& [id, body_from_marker] : layout.body_from_marker)
+    file["markers"].push_back({{"id", id}, {"side_m", layout.side_m.at(id)}, {"body_from_marker", PoseToJson(body_from_marker)}});
+  std::printf("%d frames, %d posed; body frame: marker %d\n%6s %8s %10s %10s\n", layout.frames, layout.frames_posed,
+              layout.origin_marker, "marker", "views", "rms px", "max px");
+  nlohmann::json residuals = nlohmann::json::array();
+  for (const calib::MarkerResidual& r : layout.residuals) {
+    std::printf("%6d %8d %10.3f %10.3f\n", r.id, r.views, r.rms_px, r.max_px);
+    residuals.push_back({{"id", r.id}, {"views", r.views}, {"rms_px", r.rms_px}, {"max_px", r.max_px}});
+  }
+  if (!layout.never_seen.empty()) {
+    std::string missing;
+    for (int id : layout.never_seen) missing += (missing.empty() ? "" : ", ") + std::to_string(id);
+    Log()->warn("calib constellation: markers {} were never admitted and are not in the layout", missing);
+  }
+  WriteFileAtomically(args.out, file.dump(2) + "\n");
+  if (!args.json.empty()) {
+    nlohmann::json pairs = nlohmann::json::array();
+    for (const auto& [pair, views] : layout.pair_views) pairs.push_back({{"markers", {pair.first, pair.second}}, {"views", views}});
+    const nlohmann::json report = {{"schema", "monotag.constellation_calibration/1"},
+                                   {"name", args.name},
+                                   {"frames", layout.frames},
+                                   {"frames_posed", layout.frames_posed},
+                                   {"origin_marker", layout.origin_marker},
+                                   {"markers", residuals},
+                                   {"pair_views", pairs},
+                                   {"never_seen", layout.never_seen}};
+    WriteFileAtomically(args.json, report.dump(2) + "\n");
+  }
+}
+
 }  // namespace
 
 void AddCalibCommand(CLI::App* app) {
-  CLI::App* calib = app->add_subcommand("calib", "Calibration: camera intrinsics from board photos");
+  CLI::App* calib =
+      app->add_subcommand("calib", "Calibration: camera intrinsics from board photos, constellation layouts");
   calib->require_subcommand(1);
   auto args = std::make_shared<CalibCameraArgs>();
   CLI::App* camera = calib->add_subcommand("camera", "Calibrate a camera from photos of a ChArUco board or chessboard");
@@ -182,6 +286,21 @@ void AddCalibCommand(CLI::App* app) {
   camera->add_option("--coverage", args->coverage, "PNG of the image area covered by the corners used");
   camera->add_flag("--force", args->force, "Replace existing output files");
   camera->callback([args] { RunCalibCamera(*args); });
+
+  auto fixture = std::make_shared<CalibConstellationArgs>();
+  CLI::App* constellation =
+      calib->add_subcommand("constellation", "A constellation's layout file from a recording of the fixture alone");
+  constellation->add_option("input", fixture->input, "Recording, video or image folder of the fixture")->required();
+  constellation->add_option("--calib", fixture->calib, "Camera calibration (default: the recording's)");
+  constellation->add_option("--dictionary", fixture->dictionary, "Marker dictionary");
+  constellation->add_option("--ids", fixture->ids, "The fixture's marker ids, e.g. 20-24")->required();
+  constellation->add_option("--side-m", fixture->side_m, "Side of the fixture's black squares (m)")->required();
+  constellation->add_option("--name", fixture->name, "The constellation's name")->required();
+  constellation->add_option("--origin", fixture->origin, "Marker whose frame is the body frame (default: the best seen)");
+  constellation->add_option("--out", fixture->out, "Layout file to write (schema monotag.constellation/1)")->required();
+  constellation->add_option("--json", fixture->json, "Report: per-marker residuals, views per marker pair");
+  constellation->add_flag("--force", fixture->force, "Replace existing output files");
+  constellation->callback([fixture] { RunCalibConstellation(*fixture); });
 }
 
 }  // namespace monotag::cli

@@ -318,6 +318,30 @@ Scene WristDynamic(uint32_t seed) {
   return scene;
 }
 
+// A constellation calibration recording: the wrist fixture (wrist_dynamic's, markers
+// 20-24) held 0.3 m in front of a camera on a tripod and turned once round its vertical
+// axis while tilted back and forth, so that every side face is seen with its neighbours.
+Scene WristFixture(uint32_t seed) {
+  Scene scene = BaseDeskScene("wrist_fixture", seed, "blocks");
+  ConstellationSpec c = MakeConstellation("right", 20);
+  const Eigen::Vector3d held(0.0, 0.3, 1.05);
+  const double duration = 8.0;
+  for (int i = 0; i <= 16; ++i) {
+    BodyWaypoint w;
+    w.t_s = duration * i / 16;
+    w.position_m = held + Eigen::Vector3d(0.02 * std::sin(0.7 * i), 0.0, 0.015 * std::cos(0.9 * i));
+    // Yaw once round; roll and pitch tip the top face towards and away from the camera.
+    w.rpy_deg = Eigen::Vector3d(35.0 * std::sin(i * 0.8), -35.0 + 25.0 * std::cos(i * 0.6), 360.0 * i / 16);
+    c.path.push_back(w);
+  }
+  scene.constellations.push_back(c);
+  scene.jitter.rotation_deg = 0.1;
+  scene.jitter.translation_m = 0.0005;
+  scene.camera_path = {Waypoint(0.0, held + Eigen::Vector3d(0.0, -0.3, 0.05), held)};
+  scene.frames = 240;
+  return scene;
+}
+
 // The camera recedes from and approaches a board of markers so that their projected
 // size sweeps ~12-150 px: the corner-accuracy benchmark and the renderer's exactness tests.
 Scene MarkerSizes(uint32_t seed) {
@@ -527,7 +551,7 @@ const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
       {"low_texture", LowTexture},     {"no_markers", NoMarkers},
       {"marker_sizes", MarkerSizes},   {"room_loop", RoomLoop},
       {"marker_board", MarkerBoard},   {"late_markers", LateMarkers},
-      {"room_walk", RoomWalk},
+      {"room_walk", RoomWalk},         {"wrist_fixture", WristFixture},
       {"two_stations_low_parallax", TwoStationsLowParallax},
   };
   return registry;
