@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev
   libyaml-cpp-dev
+  libcairo2-dev poppler-utils librsvg2-bin
   libgoogle-perftools-dev
   python3 python3-jsonschema
 )

@@ -159,6 +159,88 @@ TEST_F(RenderedChessboards, TooFewViewsAndMixedSizesAreRefused) {
   EXPECT_THROW(CalibrateCamera(views_, options), ConfigError);
 }
 
+// A chessboard seen through a camera model with distortion: every pixel's ray (the model's
+// own unprojection) meets the board plane, which is sampled there.
+cv::Mat RenderDistortedChessboard(const BoardSpec& board, const Camera& camera, const cv::Vec3d& rvec,
+                                  const cv::Vec3d& tvec) {
+  constexpr int kPxPerSquare = 80, kMargin = 1;
+  const int cols = board.squares_x + 2 * kMargin, rows = board.squares_y + 2 * kMargin;
+  cv::Mat texture(rows * kPxPerSquare, cols * kPxPerSquare, CV_8UC1, cv::Scalar(235));
+  for (int r = 0; r < board.squares_y; ++r)
+    for (int c = 0; c < board.squares_x; ++c)
+      if ((r + c) % 2 == 0)
+        cv::rectangle(texture, cv::Rect((c + kMargin) * kPxPerSquare, (r + kMargin) * kPxPerSquare, kPxPerSquare, kPxPerSquare),
+                      cv::Scalar(20), cv::FILLED);
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  const Eigen::Matrix3d board_from_camera_rotation = (Eigen::Matrix3d() << r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1),
+                                                      r(2, 1), r(0, 2), r(1, 2), r(2, 2)).finished();
+  const Eigen::Vector3d camera_in_board = -board_from_camera_rotation * Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
+  cv::Mat map_x(camera.height(), camera.width(), CV_32F, cv::Scalar(-1)), map_y(camera.height(), camera.width(), CV_32F, cv::Scalar(-1));
+  const double px_per_m = kPxPerSquare / board.square_m;
+  for (int y = 0; y < camera.height(); ++y)
+    for (int x = 0; x < camera.width(); ++x) {
+      const auto ray = camera.Unproject(Eigen::Vector2d(x, y));
+      if (!ray) continue;
+      const Eigen::Vector3d d = board_from_camera_rotation * *ray;
+      if (d.z() * camera_in_board.z() >= 0) continue;  // parallel or pointing away
+      const double s = -camera_in_board.z() / d.z();
+      const Eigen::Vector3d hit = camera_in_board + s * d;
+      // Texture pixel centres at whole coordinates; the board origin at the margin's edge.
+      map_x.at<float>(y, x) = static_cast<float>((hit.x() + kMargin * board.square_m) * px_per_m - 0.5);
+      map_y.at<float>(y, x) = static_cast<float>((hit.y() + kMargin * board.square_m) * px_per_m - 0.5);
+    }
+  cv::Mat image;
+  cv::remap(texture, image, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
+  return image;
+}
+
+void ExpectIntrinsicsWithinHalfAPercent(const Camera& truth, const std::string& model) {
+  BoardSpec board;
+  board.type = "chessboard";
+  board.squares_x = 9;
+  board.squares_y = 7;
+  board.square_m = 0.03;
+  const double tilts[][3] = {{0.0, 0.0, 0.0},   {0.4, 0.0, 0.1},    {-0.4, 0.1, 0.0},  {0.0, 0.45, -0.1}, {0.1, -0.45, 0.2},
+                             {0.35, 0.35, 0.0}, {-0.3, -0.35, -0.2}, {0.2, -0.1, 0.5}, {-0.2, 0.3, 0.3},  {0.3, -0.3, -0.4}};
+  std::vector<NamedView> views;
+  int index = 0;
+  for (const auto& t : tilts) {
+    const cv::Vec3d rvec(t[0], t[1], t[2]);
+    cv::Matx33d r;
+    cv::Rodrigues(rvec, r);
+    // The board towards the image corners too, where the distortion is strongest.
+    const cv::Vec3d offset(0.06 * std::sin(1.3 * index), 0.045 * std::cos(1.7 * index), 0.36 + 0.015 * (index % 4));
+    const cv::Vec3d tvec = offset - r * cv::Vec3d(0.135, 0.105, 0.0);
+    views.push_back(Detect("view" + std::to_string(index++), RenderDistortedChessboard(board, truth, rvec, tvec), board));
+  }
+  int found = 0;
+  for (const NamedView& v : views) found += !v.view.pixels.empty();
+  ASSERT_GE(found, 8) << model;
+  CameraCalibrationOptions options;
+  options.model = model;
+  const CameraCalibrationResult result = CalibrateCamera(views, options);
+  const Camera& c = result.camera;
+  std::printf("%s boards (%d views): fx %.3f fy %.3f cx %.3f cy %.3f against %.1f %.1f %.1f %.1f, RMS %.3f px\n",
+              model.c_str(), found, c.fx(), c.fy(), c.cx(), c.cy(), truth.fx(), truth.fy(), truth.cx(), truth.cy(),
+              result.rms_px);
+  EXPECT_NEAR(c.fx(), truth.fx(), 0.005 * truth.fx()) << model;
+  EXPECT_NEAR(c.fy(), truth.fy(), 0.005 * truth.fy()) << model;
+  EXPECT_NEAR(c.cx(), truth.cx(), 0.005 * truth.cx()) << model;
+  EXPECT_NEAR(c.cy(), truth.cy(), 0.005 * truth.cy()) << model;
+  EXPECT_LT(result.rms_px, 0.3) << model;
+}
+
+TEST(CameraCalibration, RadtanBoardsGiveTheRenderingCameraWithinHalfAPercent) {
+  ExpectIntrinsicsWithinHalfAPercent(
+      Camera(CameraModelType::kRadTan, 640, 480, {430.0, 428.0, 318.0, 242.0, -0.28, 0.09, 0.0008, -0.0005, 0.0}), "radtan");
+}
+
+TEST(CameraCalibration, FisheyeBoardsGiveTheRenderingCameraWithinHalfAPercent) {
+  ExpectIntrinsicsWithinHalfAPercent(
+      Camera(CameraModelType::kFisheye, 640, 480, {285.0, 284.0, 321.0, 238.0, 0.04, -0.01, 0.003, -0.001}), "fisheye");
+}
+
 TEST(BoardSpec, BadBoardsAreNamed) {
   BoardSpec board;
   EXPECT_NO_THROW(board.Validate());

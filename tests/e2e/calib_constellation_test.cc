@@ -72,7 +72,7 @@ TEST(CalibConstellation, MarkersNeverSeenTogetherAreRefusedByGroup) {
                               out.string(),
                           &printed),
             2);
-  EXPECT_NE(printed.find("20-24,30"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("must look like 0-3,7"), std::string::npos) << printed;
 }
 
 }  // namespace

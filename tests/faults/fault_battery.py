@@ -561,6 +561,18 @@ case("calib_camera_no_board", ["calib", "camera", "{data}/opencv_charuco/singlem
                                "--out", "{out}"], 2, ["found in 0 of 1"], protect=())
 case("calib_camera_out_exists", ["calib", "camera", "{data}/opencv_charuco", *CHARUCO, "--out", "{rec}/camera.yaml"], 3,
      ["exists", "--force"], protect=("rec",))
+case("print_unknown_format", ["print", "markers", "--ids", "0-3", "--side-mm", "48", "--out", "{out}.png"], 2,
+     [".pdf or .svg"], protect=())
+case("print_svg_many_pages", ["print", "markers", "--ids", "0-49", "--side-mm", "48", "--out", "{out}.svg"], 2,
+     ["more than one page"], protect=())
+case("print_marker_larger_than_page", ["print", "markers", "--ids", "0", "--side-mm", "400", "--out", "{out}.pdf"], 2,
+     ["does not fit"], protect=())
+case("print_ids_beyond_dictionary", ["print", "markers", "--ids", "0-60", "--side-mm", "48", "--out", "{out}.pdf"], 2,
+     ["not in DICT_4X4_50"], protect=())
+case("print_side_zero", ["print", "markers", "--ids", "0", "--side-mm", "0", "--out", "{out}.pdf"], 2,
+     ["--side-mm"], protect=())
+case("print_out_exists", ["print", "markers", "--ids", "0", "--side-mm", "48", "--out", "{rec}/camera.yaml"], 3,
+     ["exists", "--force"], protect=("rec",))
 case("unknown_command", ["calibrate"], 2, ["calibrate"], protect=())
 case("no_command", [], 2, ["subcommand"], protect=())
 

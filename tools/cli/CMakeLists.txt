@@ -6,6 +6,8 @@ add_executable(monotag
   detect_command.cc
   detection_drawing.cc
   eval_command.cc
+  id_list.cc
+  print_command.cc
   run_command.cc
   synth_command.cc
   trajectory_plot.cc

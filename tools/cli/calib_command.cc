@@ -1,12 +1,13 @@
 #include "calib_command.h"
 
+#include "id_list.h"
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
@@ -180,35 +181,12 @@ struct CalibConstellationArgs {
   bool force = false;
 };
 
-// "20-24,30" -> {20, 21, 22, 23, 24, 30}.
-std::vector<int> ParseIdList(const std::string& text, int dictionary_size) {
-  std::vector<int> ids;
-  std::stringstream items(text);
-  std::string item;
-  while (std::getline(items, item, ',')) {
-    int first = 0, last = 0;
-    char dash = 0, extra = 0;
-    const int read = std::sscanf(item.c_str(), "%d%c%d%c", &first, &dash, &last, &extra);
-    if (read == 1) {
-      last = first;
-    } else if (read != 3 || dash != '-' || last < first) {
-      throw ConfigError("calib constellation: --ids '" + text + "' must look like 20-24,30");
-    }
-    if (first < 0 || last >= dictionary_size)
-      throw ConfigError("calib constellation: id " + std::to_string(first < 0 ? first : last) +
-                        " is not in the dictionary (0.." + std::to_string(dictionary_size - 1) + ")");
-    for (int id = first; id <= last; ++id) ids.push_back(id);
-  }
-  if (ids.empty()) throw ConfigError("calib constellation: --ids names no marker");
-  return ids;
-}
-
 void RunCalibConstellation(const CalibConstellationArgs& args) {
   if (!(args.side_m > 0.0)) throw ConfigError("calib constellation: --side-m must be positive");
   if (args.name.empty()) throw ConfigError("calib constellation: --name is required");
   RefuseToOverwrite(args.out, args.force);
   RefuseToOverwrite(args.json, args.force);
-  const std::vector<int> ids = ParseIdList(args.ids, MarkerDictionarySize(args.dictionary));
+  const std::vector<int> ids = ParseIdList(args.ids, args.dictionary, "calib constellation: --ids");
   std::map<int, double> sides;
   for (int id : ids) sides[id] = args.side_m;
   Recording recording = OpenRecording(args.input, FrameSourceOptions{}, args.calib);

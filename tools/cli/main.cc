@@ -13,6 +13,7 @@
 #include "monotag/core/errors.h"
 #include "monotag/core/logging.h"
 #include "monotag/core/version.h"
+#include "print_command.h"
 #include "run_command.h"
 #include "synth_command.h"
 
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   monotag::cli::AddRunCommand(&app);
   monotag::cli::AddConfigCommand(&app);
   monotag::cli::AddCalibCommand(&app);
+  monotag::cli::AddPrintCommand(&app);
   // CLI11 says only "a subcommand is required" for a misspelt one: name it.
   int first = 1;  // the first argument after the global options
   while (first < argc && argv[first][0] == '-')
