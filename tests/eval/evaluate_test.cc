@@ -9,6 +9,7 @@
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
 #include "monotag/eval/evaluate.h"
+#include "monotag/eval/reference.h"
 
 namespace monotag::eval {
 namespace {
@@ -182,6 +183,45 @@ TEST(Evaluate, NonPositiveToleranceOrRpeIntervalIsAConfigError) {
   options = {};
   options.association_tolerance_s = -1.0;
   EXPECT_THROW(Evaluate(estimate, reference, options), ConfigError);
+}
+
+}  // namespace
+}  // namespace monotag::eval
+
+namespace monotag::eval {
+namespace {
+
+// Odometry-style reference: body poses at 10 Hz, a camera 5 cm ahead of the body and turned
+// 90 deg, its clock 20 ms behind. Camera poses come from the interpolated body pose times
+// the extrinsic; times outside the reference or across a gap get none.
+TEST(Reference, BodyPosesBecomeCameraPosesBetweenSamples) {
+  Trajectory body;
+  for (int i = 0; i <= 10; ++i) {
+    if (i == 6) continue;  // a 0.2 s gap
+    const double t = 0.1 * i;
+    body.push_back({SecondsToNs(t), Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d::UnitZ())),
+                                            Eigen::Vector3d(t, 2.0 * t, 0.0))});
+  }
+  ReferenceModel model;
+  model.camera_from_body = Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitX())),
+                                   Eigen::Vector3d(0.0, 0.0, -0.05));
+  model.time_offset_s = 0.02;
+  model.max_gap_s = 0.15;
+  const std::vector<TimestampNs> times = {SecondsToNs(0.13), SecondsToNs(0.28), SecondsToNs(0.55), SecondsToNs(0.99),
+                                          SecondsToNs(-0.5)};
+  const ReferenceAtTimes reference = ReferenceAt(body, times, model);
+  ASSERT_EQ(reference.poses.size(), 2u);  // 0.57 falls in the gap, 1.01 and -0.48 outside
+  EXPECT_EQ(reference.unreferenced, 3);
+  for (const StampedPose& p : reference.poses) {
+    const double t = NsToSeconds(p.timestamp_ns) + 0.02;
+    const Rigid3d world_from_body(Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d::UnitZ())),
+                                  Eigen::Vector3d(t, 2.0 * t, 0.0));
+    const Rigid3d expected = world_from_body * model.camera_from_body.Inverse();
+    EXPECT_LT((p.world_from_body.translation - expected.translation).norm(), 1e-9);
+    EXPECT_LT(p.world_from_body.rotation.angularDistance(expected.rotation), 1e-9);
+  }
+  model.max_gap_s = -1.0;
+  EXPECT_THROW(ReferenceAt(body, times, model), ConfigError);
 }
 
 }  // namespace

@@ -97,6 +97,20 @@ TEST(Renderer, SameBytesForAnyThreadCount) {
   EXPECT_NE(blurred.Render(50).pixels, two.Render(50).pixels);
 }
 
+// Motion blur samples before time 0 see the markers (they are covered only when a scene
+// says so): frame 0 with three samples over a vanishing exposure is the unblurred frame.
+TEST(Renderer, BlurSamplesBeforeTimeZeroSeeTheMarkers) {
+  Scene scene = MakeScenario("desk_loop", 1);
+  scene.render.noise_sigma = 0.0;
+  const Image sharp = Renderer(scene, 1).Render(0);
+  scene.render.motion_blur_samples = 3;
+  scene.render.exposure_s = 1e-9;
+  const Image blurred = Renderer(scene, 1).Render(0);
+  int worst = 0;
+  for (size_t i = 0; i < sharp.pixels.size(); ++i) worst = std::max(worst, std::abs(sharp.pixels[i] - blurred.pixels[i]));
+  EXPECT_LE(worst, 1);
+}
+
 // Point lights: a wall lit from close by is brighter than the same wall lit from afar, and
 // without lights the albedo is rendered as it is (gain `light`).
 TEST(Renderer, PointLightsFallOffWithDistance) {

@@ -1,6 +1,8 @@
 # The `monotag` command line.
 add_executable(monotag
   main.cc
+  bench_command.cc
+  bench_suite.cc
   calib_command.cc
   config_command.cc
   detect_command.cc

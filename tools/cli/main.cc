@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <spdlog/spdlog.h>
 
+#include "bench_command.h"
 #include "calib_command.h"
 #include "config_command.h"
 #include "detect_command.h"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   monotag::cli::AddConfigCommand(&app);
   monotag::cli::AddCalibCommand(&app);
   monotag::cli::AddPrintCommand(&app);
+  monotag::cli::AddBenchCommand(&app);
   // CLI11 says only "a subcommand is required" for a misspelt one: name it.
   int first = 1;  // the first argument after the global options
   while (first < argc && argv[first][0] == '-')

@@ -3,6 +3,7 @@
 add_library(monotag_eval
   src/estimate.cc
   src/evaluate.cc
+  src/reference.cc
 )
 add_library(monotag::eval ALIAS monotag_eval)
 target_include_directories(monotag_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

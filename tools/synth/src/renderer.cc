@@ -299,7 +299,8 @@ class Renderer::Impl {
       rect.centre_dot_normal = rect.centre.dot(rect.normal);
       rect.radius = std::hypot(p.half_u, p.half_v);
       rect.primitive = static_cast<int>(i);
-      rect.covered = p.marker >= 0 && t < markers_[p.marker].covered_until_s;
+      // A blur sample before time 0 must not count as covered when nothing is covered.
+      rect.covered = p.marker >= 0 && markers_[p.marker].covered_until_s > 0.0 && t < markers_[p.marker].covered_until_s;
       // Single-sided rectangles seen from behind are invisible.
       if (!p.two_sided && rect.centre_dot_normal >= 0.0) continue;
       geometry.rects.push_back(rect);

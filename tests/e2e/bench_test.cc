@@ -1,0 +1,79 @@
+// `monotag bench`: a suite of a built-in scenario and the same recording scored against an
+// odometry-style reference (body poses, an extrinsic, a clock offset); the baseline it
+// writes passes, a baseline it cannot meet fails naming the entry and the metric.
+#include <gtest/gtest.h>
+
+#include "e2e_support.h"
+#include "monotag/core/json_geometry.h"
+#include "monotag/core/trajectory.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+using e2e::Monotag;
+using e2e::MonotagOutput;
+
+fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_bench_", name); }
+
+TEST(Bench, ASuiteScoresItsEntriesAndHoldsThemToTheBaseline) {
+  const fs::path dir = Temp("suite");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path rec = dir / "desk";
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 60 --out " + rec.string() + " --force"), 0);
+  // The same camera path as a body's odometry: body = camera · camera_from_body, its clock
+  // 25 ms ahead of the images'.
+  const Rigid3d camera_from_body(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY())),
+                                 Eigen::Vector3d(0.02, -0.05, 0.1));
+  Trajectory body;
+  for (const StampedPose& p : ReadTumTrajectory((rec / "gt" / "camera.tum").string()))
+    body.push_back({p.timestamp_ns + SecondsToNs(0.025), p.world_from_body * camera_from_body});
+  WriteTumTrajectory((dir / "odometry.tum").string(), body);
+  nlohmann::json suite = {
+      {"schema", "monotag.bench_suite/1"},
+      {"baseline", "baseline.json"},
+      {"entries",
+       {{{"name", "scenario"}, {"scenario", "desk_loop"}, {"frames", 60}, {"mode", "full"},
+         {"tolerances", {{"se3_ate_mm", 0.05}, {"primary_coverage", 0.0}}}},
+        {{"name", "odometry"}, {"recording", "desk"}, {"mode", "full"},
+         {"reference", {{"path", "odometry.tum"}, {"camera_from_body", PoseToJson(camera_from_body)},
+                        {"time_offset_s", 0.025}}},
+         {"tolerances", {{"se3_ate_mm", 0.05}}}}}}};
+  WriteFileAtomically((dir / "suite.json").string(), suite.dump(2));
+  const std::string bench = "bench " + (dir / "suite.json").string() + " --out " + (dir / "out").string() + " --jobs 2";
+  ASSERT_EQ(Monotag(bench + " --update-baseline"), 0);
+  const nlohmann::json baseline = e2e::ReadJson(dir / "baseline.json")["entries"];
+  const double ate = baseline["scenario"]["se3_ate_mm"].get<double>();
+  EXPECT_GT(ate, 0.0);
+  EXPECT_LT(ate, 2.0);
+  // The odometry reference through its extrinsic and offset is the camera's ground truth.
+  EXPECT_NEAR(baseline["odometry"]["se3_ate_mm"].get<double>(), ate, 1e-6);
+  EXPECT_DOUBLE_EQ(baseline["odometry"]["primary_coverage"].get<double>(), 1.0);
+
+  std::string printed;
+  EXPECT_EQ(MonotagOutput(bench, &printed), 3) << printed;  // a report is there: --force
+  EXPECT_EQ(MonotagOutput(bench + " --force", &printed), 0) << printed;
+  const nlohmann::json report = e2e::ReadJson(dir / "out" / "report.json");
+  ASSERT_EQ(report["entries"].size(), 2u);
+  EXPECT_TRUE(report["regressions"].empty());
+  EXPECT_NE(ReadTextFile((dir / "out" / "report.md").string()).find("| scenario | full |"), std::string::npos);
+
+  nlohmann::json stricter = e2e::ReadJson(dir / "baseline.json");
+  stricter["entries"]["odometry"]["se3_ate_mm"] = ate / 10;
+  WriteFileAtomically((dir / "baseline.json").string(), stricter.dump(2));
+  EXPECT_EQ(MonotagOutput(bench + " --force", &printed), 1);
+  EXPECT_NE(printed.find("entry odometry: se3_ate_mm"), std::string::npos) << printed;
+  EXPECT_EQ(printed.find("entry scenario:"), std::string::npos) << printed;
+
+  suite["entries"][1]["recording"] = "missing";
+  WriteFileAtomically((dir / "suite.json").string(), suite.dump(2));
+  EXPECT_EQ(MonotagOutput(bench + " --force", &printed), 1);
+  EXPECT_NE(printed.find("entry odometry: failed to run"), std::string::npos) << printed;
+  suite["entries"][1]["tolerances"] = {{"ate", 1.0}};
+  WriteFileAtomically((dir / "suite.json").string(), suite.dump(2));
+  EXPECT_EQ(MonotagOutput(bench + " --force", &printed), 2);
+  EXPECT_NE(printed.find("unknown metric 'ate'"), std::string::npos) << printed;
+}
+
+}  // namespace
+}  // namespace monotag

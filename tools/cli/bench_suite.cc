@@ -1,0 +1,94 @@
+#include "bench_suite.h"
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/json_fields.h"
+#include "monotag/core/json_geometry.h"
+
+namespace monotag::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The metrics a tolerance may name (bench_command.cc computes them).
+const std::set<std::string>& Metrics() {
+  static const std::set<std::string> names = {"se3_ate_mm", "primary_coverage", "sim3_ate_mm", "availability",
+                                              "rpe_1s_mm",  "maps",             "time_x_video"};
+  return names;
+}
+
+std::string Resolve(const fs::path& base, const std::string& path) {
+  return path.empty() || fs::path(path).is_absolute() ? path : (base / path).lexically_normal().string();
+}
+
+}  // namespace
+
+BenchSuite ReadBenchSuite(const std::string& path) {
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(ReadTextFile(path));
+  } catch (const nlohmann::json::exception& error) {
+    throw ConfigError("suite '" + path + "' is not valid JSON: " + error.what());
+  }
+  const fs::path base = fs::path(path).parent_path();
+  BenchSuite suite;
+  suite.path = path;
+  JsonFields f(json, "suite '" + path + "'");
+  std::string schema;
+  f.Get("schema", &schema);
+  if (schema != "monotag.bench_suite/1") throw ConfigError("suite '" + path + "': schema must be 'monotag.bench_suite/1'");
+  f.Get("baseline", &suite.baseline);
+  suite.baseline = Resolve(base, suite.baseline);
+  const nlohmann::json* entries = f.Child("entries");
+  f.Finish();
+  if (!entries || !entries->is_array() || entries->empty())
+    throw ConfigError("suite '" + path + "': 'entries' must be a non-empty array");
+  std::set<std::string> names;
+  for (size_t i = 0; i < entries->size(); ++i) {
+    const std::string where = "suite '" + path + "' entries[" + std::to_string(i) + "]";
+    BenchEntry e;
+    JsonFields ef((*entries)[i], where);
+    ef.Get("name", &e.name);
+    ef.Get("recording", &e.recording);
+    ef.Get("scenario", &e.scenario);
+    ef.Get("seed", &e.seed);
+    ef.Get("frames", &e.frames);
+    ef.Get("mode", &e.mode);
+    ef.Get("set", &e.sets);
+    ef.Get("tolerances", &e.tolerances);
+    const nlohmann::json* reference = ef.Child("reference");
+    ef.Finish();
+    if (e.name.empty() || e.name.find('/') != std::string::npos || e.name == "." || e.name == "..")
+      throw ConfigError(where + ": needs a 'name' usable as a folder name");
+    if (!names.insert(e.name).second) throw ConfigError(where + ": the name '" + e.name + "' is used twice");
+    if (e.recording.empty() == e.scenario.empty())
+      throw ConfigError(where + ": give exactly one of 'recording' and 'scenario'");
+    e.recording = Resolve(base, e.recording);
+    if (e.mode != "full" && e.mode != "orb" && e.mode != "markers")
+      throw ConfigError(where + ": mode '" + e.mode + "' is not full, orb or markers");
+    for (const auto& [metric, tolerance] : e.tolerances) {
+      if (!Metrics().count(metric)) throw ConfigError(where + ".tolerances: unknown metric '" + metric + "'");
+      if (!(tolerance >= 0.0)) throw ConfigError(where + ".tolerances." + metric + " must be >= 0");
+    }
+    if (reference) {
+      JsonFields rf(*reference, where + ".reference");
+      rf.Get("path", &e.reference.path);
+      rf.Get("time_offset_s", &e.reference.model.time_offset_s);
+      rf.Get("max_gap_s", &e.reference.model.max_gap_s);
+      if (const nlohmann::json* extrinsic = rf.Child("camera_from_body"))
+        e.reference.model.camera_from_body = PoseFromJson(*extrinsic, where + ".reference.camera_from_body");
+      rf.Finish();
+      e.reference.path = Resolve(base, e.reference.path);
+    }
+    if (e.reference.path.empty() && e.scenario.empty())
+      throw ConfigError(where + ": a recording needs a 'reference' with a 'path'");
+    suite.entries.push_back(std::move(e));
+  }
+  return suite;
+}
+
+}  // namespace monotag::cli
