@@ -573,6 +573,31 @@ case("print_side_zero", ["print", "markers", "--ids", "0", "--side-mm", "0", "--
      ["--side-mm"], protect=())
 case("print_out_exists", ["print", "markers", "--ids", "0", "--side-mm", "48", "--out", "{rec}/camera.yaml"], 3,
      ["exists", "--force"], protect=("rec",))
+
+
+def suite_file(entries, **top):
+    def setup(ctx):
+        ctx["case"].mkdir(parents=True, exist_ok=True)
+        ctx["suite"] = ctx["case"] / "suite.json"
+        data = {"schema": "monotag.bench_suite/1", "entries": entries}
+        data.update(top)
+        ctx["suite"].write_text(json.dumps(data) if entries is not None else "{\"schema\": ")
+    return setup
+
+
+for name, entries, words in [
+    ("bench_suite_invalid_json", None, ["not valid JSON"]),
+    ("bench_unknown_scenario", [{"name": "a", "scenario": "desk_lop"}], ["unknown scenario 'desk_lop'"]),
+    ("bench_recording_and_scenario", [{"name": "a", "scenario": "desk_loop", "recording": "x"}], ["exactly one of"]),
+    ("bench_unknown_metric", [{"name": "a", "scenario": "desk_loop", "tolerances": {"ate": 1}}], ["unknown metric 'ate'"]),
+    ("bench_name_twice", [{"name": "a", "scenario": "desk_loop"}, {"name": "a", "scenario": "desk_loop"}], ["used twice"]),
+    ("bench_name_with_slash", [{"name": "../a", "scenario": "desk_loop"}], ["folder name"]),
+    ("bench_recording_without_reference", [{"name": "a", "recording": "rec"}], ["needs a 'reference'"]),
+    ("bench_no_entries", [], ["non-empty array"]),
+]:
+    case(name, ["bench", "{suite}", "--out", "{out}"], 2, words, setup=suite_file(entries), protect=())
+case("bench_out_is_a_file", ["bench", "{suite}", "--out", "{suite}"], 3, ["is a file"],
+     setup=suite_file([{"name": "a", "scenario": "desk_loop"}]), protect=())
 case("unknown_command", ["calibrate"], 2, ["calibrate"], protect=())
 case("no_command", [], 2, ["subcommand"], protect=())
 

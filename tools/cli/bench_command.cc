@@ -90,7 +90,7 @@ EntryResult RunEntry(const std::string& self, const BenchEntry& entry, const fs:
       static std::mutex rendering;
       const std::lock_guard<std::mutex> lock(rendering);
       if (!fs::exists(recording / "recording.json")) {
-        std::string command = Quote(self) + " -v 0 synth --scenario " + entry.scenario + " --seed " +
+        std::string command = Quote(self) + " -v 0 synth --scenario " + Quote(entry.scenario) + " --seed " +
                               std::to_string(entry.seed) + " --out " + Quote(recording.string()) + " --force";
         if (entry.frames > 0) command += " --frames " + std::to_string(entry.frames);
         if (Shell(command, dir / "logs" / (entry.name + ".synth.log")) != 0)
@@ -203,9 +203,18 @@ std::string MarkdownReport(const std::vector<EntryResult>& results, const nlohma
 
 void RunBench(const BenchArgs& args) {
   const BenchSuite suite = ReadBenchSuite(args.suite);
-  for (const BenchEntry& e : suite.entries)
-    for (const std::string* text : {&e.recording, &e.reference.path})
-      if (text->find('\'') != std::string::npos) throw ConfigError("suite: path " + *text + " holds a quote");
+  // Everything below reaches a shell between single quotes: none may hold one.
+  const auto unquoted = [](const std::string& text, const std::string& what) {
+    if (text.find('\'') != std::string::npos) throw ConfigError("bench: " + what + " '" + text + "' holds a quote");
+  };
+  unquoted(args.out, "--out");
+  for (const std::string& set : args.sets) unquoted(set, "--set");
+  for (const BenchEntry& e : suite.entries) {
+    unquoted(e.recording, "recording");
+    unquoted(e.scenario, "scenario");
+    unquoted(e.reference.path, "reference");
+    for (const std::string& set : e.sets) unquoted(set, "set");
+  }
   const fs::path dir = args.out;
   if (fs::exists(dir) && !fs::is_directory(dir)) throw IoError("bench: --out '" + args.out + "' is a file");
   if (fs::exists(dir) && !fs::is_empty(dir) && !fs::exists(dir / "report.json") && !args.force)

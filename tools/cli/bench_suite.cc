@@ -1,5 +1,6 @@
 #include "bench_suite.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -8,6 +9,7 @@
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_fields.h"
 #include "monotag/core/json_geometry.h"
+#include "monotag/synth/scenarios.h"
 
 namespace monotag::cli {
 namespace fs = std::filesystem;
@@ -67,6 +69,11 @@ BenchSuite ReadBenchSuite(const std::string& path) {
     if (!names.insert(e.name).second) throw ConfigError(where + ": the name '" + e.name + "' is used twice");
     if (e.recording.empty() == e.scenario.empty())
       throw ConfigError(where + ": give exactly one of 'recording' and 'scenario'");
+    if (!e.scenario.empty()) {
+      const std::vector<std::string> known = synth::ScenarioNames();
+      if (std::find(known.begin(), known.end(), e.scenario) == known.end())
+        throw ConfigError(where + ": unknown scenario '" + e.scenario + "'");
+    }
     e.recording = Resolve(base, e.recording);
     if (e.mode != "full" && e.mode != "orb" && e.mode != "markers")
       throw ConfigError(where + ": mode '" + e.mode + "' is not full, orb or markers");
