@@ -28,18 +28,24 @@ NamedView Detect(const std::string& name, const cv::Mat& gray, const BoardSpec& 
   return view;
 }
 
+// The printed board as an image: `margin` white squares around it, the top-left square black.
+cv::Mat ChessboardTexture(const BoardSpec& board, int px_per_square, int margin) {
+  const int cols = board.squares_x + 2 * margin, rows = board.squares_y + 2 * margin;
+  cv::Mat texture(rows * px_per_square, cols * px_per_square, CV_8UC1, cv::Scalar(235));
+  for (int r = 0; r < board.squares_y; ++r)
+    for (int c = 0; c < board.squares_x; ++c)
+      if ((r + c) % 2 == 0)
+        cv::rectangle(texture, cv::Rect((c + margin) * px_per_square, (r + margin) * px_per_square, px_per_square, px_per_square),
+                      cv::Scalar(20), cv::FILLED);
+  return texture;
+}
+
 // A chessboard of `board`'s squares seen by a pinhole camera K at `rvec`, `tvec`
 // (board frame: origin at the outer corner of the first square, z = 0), drawn by warping a
 // finely drawn board image with the homography.
 cv::Mat RenderChessboard(const BoardSpec& board, const cv::Matx33d& k, const cv::Vec3d& rvec, const cv::Vec3d& tvec) {
   constexpr int kPxPerSquare = 60, kMargin = 1;  // a white square's width of margin
-  const int cols = board.squares_x + 2 * kMargin, rows = board.squares_y + 2 * kMargin;
-  cv::Mat texture(rows * kPxPerSquare, cols * kPxPerSquare, CV_8UC1, cv::Scalar(235));
-  for (int r = 0; r < board.squares_y; ++r)
-    for (int c = 0; c < board.squares_x; ++c)
-      if ((r + c) % 2 == 0)
-        cv::rectangle(texture, cv::Rect((c + kMargin) * kPxPerSquare, (r + kMargin) * kPxPerSquare, kPxPerSquare, kPxPerSquare),
-                      cv::Scalar(20), cv::FILLED);
+  const cv::Mat texture = ChessboardTexture(board, kPxPerSquare, kMargin);
   // texture pixel -> board metres -> image.
   const double m_per_px = board.square_m / kPxPerSquare;
   const cv::Matx33d texture_to_board(m_per_px, 0, -kMargin * board.square_m, 0, m_per_px, -kMargin * board.square_m, 0, 0, 1);
@@ -164,13 +170,7 @@ TEST_F(RenderedChessboards, TooFewViewsAndMixedSizesAreRefused) {
 cv::Mat RenderDistortedChessboard(const BoardSpec& board, const Camera& camera, const cv::Vec3d& rvec,
                                   const cv::Vec3d& tvec) {
   constexpr int kPxPerSquare = 80, kMargin = 1;
-  const int cols = board.squares_x + 2 * kMargin, rows = board.squares_y + 2 * kMargin;
-  cv::Mat texture(rows * kPxPerSquare, cols * kPxPerSquare, CV_8UC1, cv::Scalar(235));
-  for (int r = 0; r < board.squares_y; ++r)
-    for (int c = 0; c < board.squares_x; ++c)
-      if ((r + c) % 2 == 0)
-        cv::rectangle(texture, cv::Rect((c + kMargin) * kPxPerSquare, (r + kMargin) * kPxPerSquare, kPxPerSquare, kPxPerSquare),
-                      cv::Scalar(20), cv::FILLED);
+  const cv::Mat texture = ChessboardTexture(board, kPxPerSquare, kMargin);
   cv::Matx33d r;
   cv::Rodrigues(rvec, r);
   const Eigen::Matrix3d board_from_camera_rotation = (Eigen::Matrix3d() << r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1),

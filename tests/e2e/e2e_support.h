@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -32,6 +33,16 @@ inline int MonotagOutput(const std::string& arguments, std::string* output) {
   *output = ReadTextFile(log.string());
   std::filesystem::remove(log);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Replaces frames [first, last) of a recording folder's images/ by the black 640x480 fixture.
+inline void BlackenFrames(const std::filesystem::path& recording, int first, int last) {
+  for (int f = first; f < last; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", f);
+    std::filesystem::copy_file(std::filesystem::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png",
+                               recording / "images" / name, std::filesystem::copy_options::overwrite_existing);
+  }
 }
 
 inline std::filesystem::path TempPath(const std::string& prefix, const std::string& name) {

@@ -85,12 +85,7 @@ TEST(OrbRun, PointFusionKeepsFewerPointsAndTheAccuracy) {
 TEST(OrbRun, BlankStretchIsInvalidThenTrackingResumes) {
   const fs::path rec = Temp("blank_rec"), out = Temp("blank_out");
   ASSERT_EQ(Monotag("synth --scenario no_markers --frames 80 --out " + rec.string() + " --force"), 0);
-  for (int f = 40; f < 50; ++f) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06d.png", f);
-    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
-                  fs::copy_options::overwrite_existing);
-  }
+  e2e::BlackenFrames(rec, 40, 50);
   ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
   const std::string frames = ReadTextFile((out / "frames.jsonl").string());
   std::vector<nlohmann::json> records;
@@ -111,19 +106,15 @@ TEST(OrbRun, BlankStretchIsInvalidThenTrackingResumes) {
 }
 
 // desk_loop with frames 20-40 black and relocalisation in other maps off: tracking is lost,
-// a new map starts after the loss and merges into the first one when it sees its places again. The merge must not fail (a point
-// whose reference keyframe was culled made Map::Absorb throw), and the frame at the merge
+// a new map starts after the loss and merges into the first one when it sees its places
+// again. The merge must not fail (a point whose reference keyframe was culled made
+// Map::Absorb throw), and the frame at the merge
 // belongs to the surviving map with its pose (it was left with the merged-away map's id,
 // valid: false and reason "ok").
 TEST(OrbRun, AMapMadeAfterALossMergesBack) {
   const fs::path rec = Temp("merge_rec"), out = Temp("merge_out");
   ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 60 --out " + rec.string() + " --force"), 0);
-  for (int f = 20; f <= 40; ++f) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06d.png", f);
-    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
-                  fs::copy_options::overwrite_existing);
-  }
+  e2e::BlackenFrames(rec, 20, 41);
   ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() +
                     " --force --set tracker.relocalization_other_map_places=0"),
             0);
@@ -151,12 +142,7 @@ TEST(OrbRun, AMapMadeAfterALossMergesBack) {
 TEST(OrbRun, ALongLossResumesInTheMapItLeft) {
   const fs::path rec = Temp("resume_rec"), out = Temp("resume_out");
   ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 60 --out " + rec.string() + " --force"), 0);
-  for (int f = 20; f <= 40; ++f) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06d.png", f);
-    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
-                  fs::copy_options::overwrite_existing);
-  }
+  e2e::BlackenFrames(rec, 20, 41);
   ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
   const nlohmann::json summary = e2e::ReadJson(out / "summary.json");
   EXPECT_EQ(summary["events"].value("new_map", 0), 0);

@@ -133,12 +133,7 @@ TEST(Recovery, BlackFramesInAShortGapStayWithoutAPose) {
   const fs::path rec = Temp("blank");
   fs::remove_all(rec);
   fs::copy(DeskLoop("rec", 60), rec, fs::copy_options::recursive);
-  for (int i = 30; i < 35; ++i) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06d.png", i);
-    fs::copy_file(fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png", rec / "images" / name,
-                  fs::copy_options::overwrite_existing);
-  }
+  e2e::BlackenFrames(rec, 30, 35);
   for (const std::string mode : {"orb", "full"}) {
     const fs::path out = Temp("blank_out_" + mode);
     ASSERT_EQ(Monotag("run " + rec.string() + " --mode " + mode + " --out " + out.string() + " --force"), 0);
