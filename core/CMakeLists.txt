@@ -1,6 +1,7 @@
 # core: geometry, camera models, ids, time, errors, logging, file and trajectory I/O.
 add_library(monotag_core
   src/alignment.cc
+  src/atlas_file.cc
   src/camera.cc
   src/errors.cc
   src/file_io.cc
@@ -8,6 +9,7 @@ add_library(monotag_core
   src/json_overrides.cc
   src/logging.cc
   src/map.cc
+  src/map_parts.cc
   src/rigid3.cc
   src/sim3.cc
   src/staged_directory.cc

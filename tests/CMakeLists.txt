@@ -18,7 +18,7 @@ endfunction()
 
 monotag_add_test(core_test
   SOURCES core/geometry_test.cc core/camera_test.cc core/trajectory_test.cc core/file_io_test.cc core/map_test.cc core/flat_map_test.cc
-    core/prefetch_queue_test.cc
+    core/atlas_file_test.cc core/prefetch_queue_test.cc
   LIBS monotag::core opencv_core opencv_calib3d)
 
 monotag_add_test(frontend_test
@@ -54,7 +54,7 @@ monotag_add_test(backend_test
 monotag_add_test(e2e_test
   SOURCES e2e/marker_run_test.cc e2e/orb_run_test.cc e2e/full_run_test.cc e2e/cli_test.cc
     e2e/output_safety_test.cc e2e/declared_sides_test.cc e2e/recovery_test.cc e2e/wrist_test.cc
-    e2e/calib_constellation_test.cc e2e/print_test.cc e2e/bench_test.cc
+    e2e/calib_constellation_test.cc e2e/print_test.cc e2e/bench_test.cc e2e/atlas_test.cc
   LIBS monotag::eval monotag::core)
 target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monotag>")
 add_dependencies(e2e_test monotag)

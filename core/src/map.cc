@@ -299,4 +299,10 @@ Map& Atlas::CreateMap() {
   return *maps_.back();
 }
 
+void Atlas::Adopt(std::unique_ptr<Map> map) {
+  MONOTAG_CHECK(map && map->id().value() == static_cast<MapId::ValueType>(maps_.size()),
+                "an adopted map's id must be its index in the Atlas");
+  maps_.push_back(std::move(map));
+}
+
 }  // namespace monotag

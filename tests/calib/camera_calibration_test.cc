@@ -140,7 +140,9 @@ TEST_F(RenderedChessboards, AViewWithWrongCornersIsDroppedAndTheRestCalibrated) 
   EXPECT_EQ(result.views[3].reason, "outlier");
   EXPECT_GT(result.views[3].rms_px, 1.0);
   for (size_t v = 0; v < views.size(); ++v)
-    if (v != 3) EXPECT_TRUE(result.views[v].used) << v;
+    if (v != 3) {
+      EXPECT_TRUE(result.views[v].used) << v;
+    }
   EXPECT_NEAR(result.camera.fx(), 520.0, 0.005 * 520.0);
   EXPECT_LT(result.rms_px, 0.2);
 }

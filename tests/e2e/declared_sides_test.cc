@@ -24,12 +24,14 @@ struct WrongSide {
   fs::path recording = Temp("rec");
   fs::path markers = Temp("doubled.json");
   WrongSide() {
-    if (!fs::exists(recording / "recording.json"))
+    e2e::MakeSharedFixture(markers, [&] {
       EXPECT_EQ(e2e::Monotag("synth --scenario desk_loop --frames 60 --out " + recording.string() + " --force"), 0);
-    nlohmann::json config = ReadJson(recording / "markers.json");
-    for (auto& anchor : config["anchors"])
-      if (anchor["ids"][0] == 1) anchor["side_m"] = 0.096;
-    WriteFileAtomically(markers.string(), config.dump());
+      nlohmann::json config = ReadJson(recording / "markers.json");
+      for (auto& anchor : config["anchors"]) {
+        if (anchor["ids"][0] == 1) anchor["side_m"] = 0.096;
+      }
+      WriteFileAtomically(markers.string(), config.dump());
+    });
   }
 };
 

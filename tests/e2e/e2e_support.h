@@ -1,11 +1,14 @@
 #pragma once
 // What the end-to-end tests share: running the `monotag` binary, temporary paths, JSON.
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -43,6 +46,16 @@ inline void BlackenFrames(const std::filesystem::path& recording, int first, int
     std::filesystem::copy_file(std::filesystem::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png",
                                recording / "images" / name, std::filesystem::copy_options::overwrite_existing);
   }
+}
+
+// A fixture several tests share: ctest runs them side by side, so the first to take the
+// lock makes it and the others wait, then reuse it. `ready` exists once it is complete.
+inline void MakeSharedFixture(const std::filesystem::path& ready, const std::function<void()>& make) {
+  const std::string lock = ready.string() + ".lock";
+  const int fd = ::open(lock.c_str(), O_CREAT | O_RDWR, 0644);
+  if (fd >= 0) ::flock(fd, LOCK_EX);
+  if (!std::filesystem::exists(ready)) make();
+  if (fd >= 0) ::close(fd);  // releases the lock
 }
 
 inline std::filesystem::path TempPath(const std::string& prefix, const std::string& name) {

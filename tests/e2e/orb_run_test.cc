@@ -154,7 +154,9 @@ TEST(OrbRun, ALongLossResumesInTheMapItLeft) {
   for (const auto& record : e2e::ReadJsonLines(out / "frames.jsonl")) {
     const int frame = record["frame"];
     const nlohmann::json& camera = record["camera"];
-    if (frame >= 20 && frame <= 40) EXPECT_FALSE(camera["valid"].get<bool>()) << "frame " << frame;
+    if (frame >= 20 && frame <= 40) {
+      EXPECT_FALSE(camera["valid"].get<bool>()) << "frame " << frame;
+    }
     if (frame > 40 && camera["valid"].get<bool>()) {
       EXPECT_EQ(camera["map_id"], "map_0") << "frame " << frame;
       ++after;

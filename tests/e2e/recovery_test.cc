@@ -19,10 +19,11 @@ fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_recovery_
 
 fs::path DeskLoop(const std::string& name, int frames) {
   const fs::path rec = Temp(name);
-  if (!fs::exists(rec / "recording.json"))
+  e2e::MakeSharedFixture(rec / "recording.json", [&] {
     EXPECT_EQ(Monotag("synth --scenario desk_loop --frames " + std::to_string(frames) + " --out " + rec.string() +
                       " --force"),
               0);
+  });
   return rec;
 }
 
@@ -95,8 +96,9 @@ TEST(Recovery, FramesBeforeTheTwoViewStartAreLocalisedInTheFinalMap) {
 // posed metric as they came.
 TEST(Recovery, TheFirstSecondsBeforeTheMarkersAppearArePublishedMetric) {
   const fs::path rec = Temp("late"), with = Temp("late_with"), without = Temp("late_without");
-  if (!fs::exists(rec / "recording.json"))
+  if (!fs::exists(rec / "recording.json")) {
     ASSERT_EQ(Monotag("synth --scenario late_markers --fps 15 --out " + rec.string() + " --force"), 0);
+  }
   ASSERT_EQ(Monotag("run " + rec.string() + " --out " + with.string() + " --force"), 0);
   ASSERT_EQ(Monotag("run " + rec.string() + " --set recovery.enabled=false --out " + without.string() + " --force"), 0);
   const std::vector<std::string> with_lines = Lines(with / "frames.jsonl"), without_lines = Lines(without / "frames.jsonl");
@@ -108,7 +110,9 @@ TEST(Recovery, TheFirstSecondsBeforeTheMarkersAppearArePublishedMetric) {
   for (size_t i = 0; i < with_lines.size(); ++i) {
     const nlohmann::json record = nlohmann::json::parse(with_lines[i]);
     const nlohmann::json& camera = record["camera"];
-    if (camera["recovered"].is_null()) EXPECT_EQ(with_lines[i], without_lines[i]) << "frame " << i;
+    if (camera["recovered"].is_null()) {
+      EXPECT_EQ(with_lines[i], without_lines[i]) << "frame " << i;
+    }
     const bool later = camera["metric_recovered_later"].get<bool>() || !camera["recovered"].is_null();
     if (record["timestamp_s"].get<double>() < 4.0) {
       ++early_frames;

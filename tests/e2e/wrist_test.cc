@@ -51,14 +51,18 @@ TEST_P(WristRun, TheMovingConstellationIsMeasuredAndPlacedInTheWorld) {
     bool any_marker = false;
     for (const auto& m : record["markers"]) {
       const bool of_the_wrist = m["id"].get<int>() >= 20 && m["id"].get<int>() <= 24;
-      if (of_the_wrist) EXPECT_EQ(m["role"], "wrist");
+      if (of_the_wrist) {
+        EXPECT_EQ(m["role"], "wrist");
+      }
       any_marker = any_marker || of_the_wrist;
     }
     seen += any_marker;
     if (!wrist["valid"].get<bool>()) {
       EXPECT_TRUE(wrist["camera_from_body"].is_null());
       EXPECT_TRUE(wrist["world_from_body"].is_null());
-      if (!any_marker) EXPECT_EQ(wrist["reason"], "not_seen");
+      if (!any_marker) {
+        EXPECT_EQ(wrist["reason"], "not_seen");
+      }
       continue;
     }
     ++measured;

@@ -602,6 +602,52 @@ case("unknown_command", ["calibrate"], 2, ["calibrate"], protect=())
 case("no_command", [], 2, ["subcommand"], protect=())
 
 # ---------------------------------------------------------------------------------------
+# Saved Atlases: damaged, foreign or misplaced files exit before anything is written; the
+# user's files are never replaced without --force.
+
+def atlas_file(mutate=None):
+    def setup(rec, ctx):
+        saved = WORK / "saved.atlas"
+        if not saved.exists():
+            code, text = run(["run", WORK / "rec", "--out", WORK / "saved_atlas_out", "--atlas-out", saved, "--force"])
+            assert code == 0, text
+        data = saved.read_bytes()
+        ctx["atlas"] = ctx["case"].parent / (ctx["name"] + ".atlas")
+        ctx["atlas"].write_bytes(mutate(data) if mutate else data)
+    return with_input(setup)
+
+
+def flip(data, at):
+    return data[:at] + bytes([data[at] ^ 0x40]) + data[at + 1:]
+
+
+for name, mutate, words in [
+    ("atlas_in_truncated", lambda d: d[: len(d) // 3], ["truncated"]),
+    ("atlas_in_header_only", lambda d: d[:32], ["truncated"]),
+    ("atlas_in_flipped", lambda d: flip(d, len(d) // 2), ["corrupted", "checksum"]),
+    ("atlas_in_other_version", lambda d: d[:8] + bytes([7]) + d[9:], ["format version 7"]),
+    ("atlas_in_text", lambda d: b"not an atlas\n", ["not a MonoTag Atlas file"]),
+    ("atlas_in_empty", lambda d: b"", ["not a MonoTag Atlas file"]),
+]:
+    case(name, ["run", "{input}", "--atlas-in", "{atlas}", "--out", "{out}"], 3, words, setup=atlas_file(mutate),
+         protect=("input", "atlas"))
+case("atlas_in_missing", ["run", "{input}", "--atlas-in", "{case}/none.atlas", "--out", "{out}"], 3,
+     ["cannot read atlas file"], setup=with_input())
+case("atlas_in_other_calibration", ["run", "{input}", "--atlas-in", "{atlas}", "--calib", "{input}/calib.json",
+                                    "--out", "{out}"], 3, ["another calibration", "parameter 0"],
+     setup=lambda ctx: (atlas_file()(ctx), (ctx["input"] / "calib.json").write_text(CAMERA)), protect=("input", "atlas"))
+case("atlas_in_mode_markers", ["run", "{input}", "--mode", "markers", "--atlas-in", "{atlas}", "--out", "{out}"], 2,
+     ["mode full or orb"], setup=atlas_file(), protect=("input", "atlas"))
+case("atlas_out_exists", ["run", "{input}", "--atlas-out", "{atlas}", "--out", "{out}"], 3, ["--force"],
+     setup=atlas_file(), protect=("input", "atlas"))
+case("atlas_out_is_the_calibration", ["run", "{input}", "--atlas-out", "{input}/camera.yaml", "--out", "{out}",
+                                      "--force"], 3, ["input"], setup=with_input())
+case("atlas_out_inside_out", ["run", "{input}", "--atlas-out", "{out}/map.atlas", "--out", "{out}", "--force"], 3,
+     ["inside the output folder"], setup=with_input())
+case("atlas_out_is_a_folder", ["run", "{input}", "--atlas-out", "{case}", "--out", "{out}", "--force"], 3,
+     ["is a folder"], setup=with_input())
+
+# ---------------------------------------------------------------------------------------
 # No pose without evidence: black frames inside tracked motion stay invalid in every mode.
 
 def expect_blank_invalid(ctx):

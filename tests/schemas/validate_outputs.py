@@ -84,10 +84,15 @@ def main():
     rec = os.path.join(work, "rec")
     run(monotag, "synth", "--scenario", "desk_loop", "--frames", "60", "--out", rec)
     outputs = []
+    atlas = os.path.join(work, "desk_loop.atlas")
     for mode in ("full", "orb", "markers"):
         out = os.path.join(work, f"synth_{mode}")
-        run(monotag, "run", rec, "--mode", mode, "--out", out)
+        run(monotag, "run", rec, "--mode", mode, "--out", out, *(["--atlas-out", atlas] if mode == "full" else []))
         outputs.append(out)
+    # A run that starts from the saved Atlas (summary.atlas, the atlas_loaded event).
+    out = os.path.join(work, "synth_atlas_in")
+    run(monotag, "run", rec, "--frames", "0:30", "--atlas-in", atlas, "--out", out)
+    outputs.append(out)
     aruco = os.path.join(source, "data", "aruco_single")
     for mode in ("full", "orb", "markers"):
         out = os.path.join(work, f"aruco_{mode}")

@@ -19,8 +19,10 @@ void AddRunCommand(CLI::App* app) {
   cmd->add_option("--markers", args->markers, "Marker configuration (markers.json)");
   cmd->add_option("--threads", args->threads, "Worker threads")->check(CLI::Range(1, 64));
   cmd->add_option("--frames", args->frames, "Only input frames A <= index < B (A:B, A: or :B)");
+  cmd->add_option("--atlas-in", args->atlas_in, "Start from a saved Atlas of the same place (modes full and orb)");
+  cmd->add_option("--atlas-out", args->atlas_out, "Save the final Atlas to this file (modes full and orb)");
   cmd->add_flag("--calib-scale", args->calib_scale, "Scale a calibration made at another resolution (same aspect ratio)");
-  cmd->add_flag("--force", args->force, "Replace an existing output folder");
+  cmd->add_flag("--force", args->force, "Replace an existing output folder (and --atlas-out file)");
   cmd->callback([args] { RunRecording(*args); });
 }
 

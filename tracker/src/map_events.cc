@@ -29,6 +29,7 @@ const char* EventTypeName(EventType type) {
     case EventType::kFinalOptimization: return "final_optimization";
     case EventType::kMarkerLayoutBa: return "marker_layout_ba";
     case EventType::kRecovery: return "recovery";
+    case EventType::kAtlasLoaded: return "atlas_loaded";
   }
   return "unknown";
 }

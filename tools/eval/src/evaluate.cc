@@ -9,6 +9,7 @@
 #include "monotag/core/alignment.h"
 #include "monotag/core/angles.h"
 #include "monotag/core/errors.h"
+#include "monotag/core/json_geometry.h"
 
 namespace monotag::eval {
 namespace {
@@ -99,6 +100,10 @@ MapReport EvaluateMap(const std::string& map_id, const std::vector<Pair>& pairs,
     report.ref_from_est = metric ? *se3 : *sim3;
     report.sim3_scale = sim3->scale();
   }
+  if (options.given_ref_from_est) {
+    report.ref_from_est = *options.given_ref_from_est;
+    report.align = "given";
+  }
 
   std::vector<double> position_errors, rotation_errors, sim3_errors;
   for (size_t i = 0; i < pairs.size(); ++i) {
@@ -159,7 +164,12 @@ nlohmann::json MapJson(const MapReport& m) {
           {"rpe_1s_rot_deg", m.rpe_1s_rot_deg},
           {"rpe_pairs", m.rpe_pairs},
           {"sim3_scale", m.sim3_scale},
-          {"sim3_ate_rmse_m", m.sim3_ate_rmse_m}};
+          {"sim3_ate_rmse_m", m.sim3_ate_rmse_m},
+          {"ref_from_est", [&] {
+             nlohmann::json a = PoseToJson(m.ref_from_est.ToRigid());
+             a["scale"] = m.ref_from_est.scale();
+             return a;
+           }()}};
 }
 
 // Why an estimate and a reference hardly meet in time: their spans, and the unit ratio when
@@ -241,6 +251,22 @@ nlohmann::json ReportToJson(const EvalReport& report) {
   j["associated_poses"] = report.associated_poses;
   j["num_maps"] = report.maps.size();
   return j;
+}
+
+Sim3d PrimaryAlignmentFromJson(const nlohmann::json& report, const std::string& name) {
+  const auto& primary = report.is_object() && report.contains("primary") ? report["primary"] : nlohmann::json();
+  if (!primary.is_object() || !primary.contains("ref_from_est"))
+    throw ConfigError("'" + name + "' holds no primary map alignment (an eval report's primary.ref_from_est)");
+  const auto& a = primary["ref_from_est"];
+  const bool numbers = a.is_object() && a.contains("q_wxyz") && a["q_wxyz"].is_array() && a.contains("scale") &&
+                       a["scale"].is_number() &&
+                       std::all_of(a["q_wxyz"].begin(), a["q_wxyz"].end(), [](const auto& v) { return v.is_number(); });
+  if (!numbers) throw ConfigError("'" + name + "': primary.ref_from_est needs numbers q_wxyz, t_m and scale");
+  const double scale = a["scale"].get<double>();
+  if (!(scale > 0.0) || !std::isfinite(scale))
+    throw ConfigError("'" + name + "': primary.ref_from_est.scale must be positive, got " + std::to_string(scale));
+  const Rigid3d rigid = PoseFromJson(a, name + ": primary.ref_from_est");
+  return Sim3d(scale, rigid.rotation, rigid.translation);
 }
 
 std::string FormatReportTable(const EvalReport& report) {

@@ -8,7 +8,7 @@
 namespace monotag {
 
 std::vector<std::string> RunInputs(const RunArgs& args, const Recording& recording) {
-  return {args.input, args.calib, args.markers, args.config, recording.markers_path};
+  return {args.input, args.calib, args.markers, args.config, recording.markers_path, args.atlas_in};
 }
 
 FrameRange FrameRangeOf(const std::string& text) {

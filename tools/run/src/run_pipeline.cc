@@ -15,6 +15,8 @@ void RunRecording(const RunArgs& args) {
   if (!recording.camera)
     throw ConfigError("no camera calibration for '" + args.input + "': give --calib FILE (or a recording.json camera)");
   if (config.mode == "markers") {
+    if (!args.atlas_in.empty() || !args.atlas_out.empty())
+      throw ConfigError("--atlas-in and --atlas-out need mode full or orb: mode markers makes no ORB map");
     RunMarkerMode(args, std::move(config), std::move(recording));
   } else {
     RunSlamMode(args, std::move(config), std::move(recording));

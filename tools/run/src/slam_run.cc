@@ -1,5 +1,6 @@
 #include "slam_run.h"
 
+#include <filesystem>
 #include <memory>
 #include <optional>
 
@@ -7,9 +8,13 @@
 
 #include "frame_loop.h"
 #include "marker_front_end.h"
+#include "monotag/core/atlas_file.h"
 #include "monotag/core/errors.h"
+#include "monotag/core/file_io.h"
 #include "monotag/core/logging.h"
+#include "monotag/core/output_guard.h"
 #include "monotag/core/stopwatch.h"
+#include "monotag/core/version.h"
 #include "monotag/output/run_output.h"
 #include "monotag/tracker/monocular_tracker.h"
 
@@ -51,6 +56,45 @@ nlohmann::json TimingsJson(const SlamTimings& t, const StageTimings& stages, int
           {"final_optimization", t.final_optimization_s}};
 }
 
+// --atlas-out is a file of the user's: never replaced without --force, never one of the run's
+// inputs (the Atlas read by --atlas-in may be extended in place with --force), never inside
+// the output folder (which a later --force run replaces).
+void CheckAtlasOutPath(const RunArgs& args, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  if (args.atlas_out.empty()) return;
+  RefuseToOverwrite(args.atlas_out, args.force);
+  std::error_code ec;
+  const auto real = [&](const std::string& p) { return fs::weakly_canonical(fs::absolute(p, ec), ec); };
+  const auto within = [](const fs::path& inner, const fs::path& outer) {
+    auto i = inner.begin();
+    for (auto o = outer.begin(); o != outer.end(); ++o, ++i)
+      if (i == inner.end() || *i != *o) return false;
+    return true;
+  };
+  const fs::path out = real(args.atlas_out);
+  if (fs::is_directory(out)) throw IoError("--atlas-out '" + args.atlas_out + "' is a folder: give a file name");
+  for (const std::string& input : inputs)
+    if (!input.empty() && input != args.atlas_in && within(out, real(input)))
+      throw IoError("--atlas-out '" + args.atlas_out + "' is or lies inside the input '" + input +
+                    "': save the Atlas apart from what the run reads");
+  if (within(out, real(args.out)))
+    throw IoError("--atlas-out '" + args.atlas_out + "' lies inside the output folder '" + args.out +
+                  "': save it apart (the folder is replaced as a whole)");
+}
+
+nlohmann::json AtlasJson(const Atlas& atlas, int first_map) {
+  int64_t keyframes = 0, points = 0, anchors = 0, maps = 0;
+  for (size_t m = first_map; m < atlas.maps().size(); ++m) {
+    const Map& map = *atlas.maps()[m];
+    if (map.empty()) continue;
+    ++maps;
+    keyframes += static_cast<int64_t>(map.keyframes().size());
+    points += static_cast<int64_t>(map.map_points().size());
+    for (const auto& [id, marker] : map.markers()) anchors += marker.registered;
+  }
+  return {{"maps", maps}, {"keyframes", keyframes}, {"points", points}, {"registered_anchors", anchors}};
+}
+
 }  // namespace
 
 void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
@@ -60,6 +104,29 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
     setup.emplace(PrepareMarkerSetup(args, std::move(config), recording));
     config = setup->config;
   }
+  // A saved Atlas is read and checked before anything is written.
+  std::optional<LoadedAtlas> loaded;
+  nlohmann::json atlas_summary = nlohmann::json::object();
+  double atlas_load_s = 0.0;
+  const std::string dictionary = setup ? setup->markers.dictionary : "";
+  if (!args.atlas_in.empty()) {
+    const Stopwatch load_watch;
+    loaded.emplace(ReadAtlasFile(args.atlas_in));
+    const Camera& saved = *loaded->provenance.camera;
+    if (saved.width() == recording.camera->width() && saved.height() == recording.camera->height())
+      CheckAtlasMatchesRun(*loaded, args.atlas_in, *recording.camera, dictionary, config.tracker.orb.num_levels,
+                           config.tracker.orb.scale_factor);
+    atlas_summary["loaded"] = AtlasJson(loaded->atlas, 0);
+    atlas_summary["loaded"].update({{"path", args.atlas_in},
+                                    {"bytes", loaded->file_bytes},
+                                    {"checksum", loaded->checksum},
+                                    {"made_from", loaded->provenance.made_from},
+                                    {"made_by", loaded->provenance.monotag_version}});
+    atlas_load_s = load_watch.Seconds();
+    Log()->info("atlas: {} map(s), {} keyframes from {}", atlas_summary["loaded"]["maps"].get<int>(),
+                atlas_summary["loaded"]["keyframes"].get<int64_t>(), args.atlas_in);
+  }
+  CheckAtlasOutPath(args, RunInputs(args, recording));
   RunOutput output(args.out, args.force, RunInputs(args, recording));
   output.WriteEffectiveConfig(config.ToJson());
   std::optional<MarkerFrontEnd> front_end;
@@ -77,7 +144,17 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
     const Stopwatch watch;
     if (!camera) {
       camera = recording.camera->ForImageSize(frame->image.width, frame->image.height, args.calib_scale);
-      tracker = std::make_unique<MonocularTracker>(*camera, options);
+      if (loaded) {
+        CheckAtlasMatchesRun(*loaded, args.atlas_in, *camera, dictionary, options.orb.num_levels,
+                             options.orb.scale_factor);
+        const std::string description = std::to_string(atlas_summary["loaded"]["maps"].get<int>()) + " map(s), " +
+                                        std::to_string(atlas_summary["loaded"]["keyframes"].get<int64_t>()) +
+                                        " keyframes from " + args.atlas_in + " (made from " +
+                                        loaded->provenance.made_from + ")";
+        tracker = std::make_unique<MonocularTracker>(*camera, options, std::move(loaded->atlas), description);
+      } else {
+        tracker = std::make_unique<MonocularTracker>(*camera, options);
+      }
     }
     FrontEndFrame f;
     f.frame = frame->index;
@@ -120,6 +197,21 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
   nlohmann::json summary = RunSummaryJson({config.mode, args.input, setup.has_value()}, log, publication);
   if (front_end) summary["observation_cache"] = {{"key", setup->cache_key}, {"reused_frames", front_end->cache_hits()}};
   summary["timings_s"] = TimingsJson(timings, tracker->timings(), config.threads);
+  if (!args.atlas_out.empty()) {
+    const Stopwatch save_watch;
+    AtlasProvenance provenance{*camera, dictionary, options.orb.num_levels, options.orb.scale_factor, args.input,
+                               Version()};
+    const std::string bytes = EncodeAtlas(tracker->atlas(), provenance);
+    WriteFileAtomically(args.atlas_out, bytes);
+    atlas_summary["saved"] = AtlasJson(tracker->atlas(), 0);
+    atlas_summary["saved"].update({{"path", args.atlas_out}, {"bytes", bytes.size()}});
+    summary["timings_s"]["atlas_save"] = save_watch.Seconds();
+  }
+  if (!atlas_summary.empty()) {
+    atlas_summary["loaded_maps"] = tracker->loaded_maps();
+    if (loaded) summary["timings_s"]["atlas_load"] = atlas_load_s;
+    summary["atlas"] = atlas_summary;
+  }
   summary["timings_s"]["export"] = export_watch.Seconds();
   summary["timings_s"]["total"] = total.Seconds();
   output.WriteSummary(summary);

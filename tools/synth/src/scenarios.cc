@@ -157,6 +157,23 @@ Scene LateMarkers(uint32_t seed) {
   for (MarkerSpec& m : scene.markers) m.covered_until_s = 4.0;
   return scene;
 }
+// desk_loop's scene (the same for the same seed) walked along another path: it starts to
+// the right of the desk, where desk_loop never starts, sweeps to the left at other heights
+// and comes back. What a second recording of the same workstation looks like (--atlas-in).
+Scene DeskLoopRevisit(uint32_t seed) {
+  Scene scene = DeskWithTwoMarkers("desk_loop_revisit", seed, "blocks");
+  const Eigen::Vector3d desk(0.0, 0.6, 0.75);
+  scene.camera_path = {
+      Waypoint(0.0, desk + Eigen::Vector3d(0.36, -0.28, 0.38), desk + Eigen::Vector3d(0.06, 0.04, 0.0)),
+      Waypoint(2.0, desk + Eigen::Vector3d(0.20, -0.48, 0.50), desk + Eigen::Vector3d(0.02, 0.06, 0.0)),
+      Waypoint(4.0, desk + Eigen::Vector3d(-0.05, -0.52, 0.46), desk + Eigen::Vector3d(-0.04, 0.05, 0.0)),
+      Waypoint(6.0, desk + Eigen::Vector3d(-0.32, -0.36, 0.40), desk + Eigen::Vector3d(-0.08, 0.04, 0.0)),
+      Waypoint(8.0, desk + Eigen::Vector3d(-0.18, -0.30, 0.34), desk + Eigen::Vector3d(-0.02, 0.02, 0.0)),
+      Waypoint(10.0, desk + Eigen::Vector3d(0.10, -0.40, 0.44), desk + Eigen::Vector3d(0.04, 0.05, 0.0)),
+  };
+  return scene;
+}
+
 Scene LowTexture(uint32_t seed) { return DeskWithTwoMarkers("low_texture", seed, "flat"); }
 
 Scene NoMarkers(uint32_t seed) {
@@ -547,6 +564,7 @@ Scene RoomWalk(uint32_t seed) {
 const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
   static const std::map<std::string, std::function<Scene(uint32_t)>> registry = {
       {"desk_loop", DeskLoop},         {"two_stations", TwoStations},
+      {"desk_loop_revisit", DeskLoopRevisit},
       {"wrist_static", WristStatic},   {"wrist_dynamic", WristDynamic},
       {"low_texture", LowTexture},     {"no_markers", NoMarkers},
       {"marker_sizes", MarkerSizes},   {"room_loop", RoomLoop},

@@ -19,7 +19,7 @@ KeyFrameId NearestKeyFrame(const Map& map, int64_t frame) {
   KeyFrameId nearest = map.keyframes().begin()->first;
   int64_t best = -1;
   for (const auto& [id, kf] : map.keyframes()) {
-    const int64_t gap = std::llabs(static_cast<int64_t>(kf.frame.value()) - frame);
+    const int64_t gap = FrameGap(kf, frame);
     if (best < 0 || gap < best) best = gap, nearest = id;
   }
   return nearest;

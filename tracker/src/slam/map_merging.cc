@@ -87,8 +87,11 @@ int CommonAnchorForMerge(const Camera& camera, const Map& current, const Map& ot
         const double rms =
             MarkerObservationRms(camera, kf.camera_from_world, marker.world_from_marker, marker.side_m, o.corners_px);
         if (!(rms <= options.max_rms_px)) continue;
-        if (keyframes++ == 0) first = kf.timestamp_ns;
-        last = kf.timestamp_ns;
+        // Earliest and latest, not first and last by id: a loaded Atlas's keyframes come
+        // from another recording's clock.
+        first = keyframes == 0 ? kf.timestamp_ns : std::min(first, kf.timestamp_ns);
+        last = keyframes == 0 ? kf.timestamp_ns : std::max(last, kf.timestamp_ns);
+        ++keyframes;
       }
     if (keyframes >= options.min_keyframes && NsToSeconds(last - first) >= options.min_span_s) return id;
   }

@@ -34,7 +34,7 @@ int OccupiedCells(const Camera& camera, const OrbFeatures& features, const Frame
 std::vector<KeyFrameId> KeyFramesNearInTime(const Map& map, int64_t frame, int count) {
   std::vector<std::pair<int64_t, KeyFrameId>> by_gap;
   for (const auto& [id, kf] : map.keyframes())
-    by_gap.push_back({std::llabs(static_cast<int64_t>(kf.frame.value()) - frame), id});
+    by_gap.push_back({FrameGap(kf, frame), id});
   std::stable_sort(by_gap.begin(), by_gap.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<KeyFrameId> ids;
   for (size_t i = 0; i < by_gap.size() && static_cast<int>(i) < count; ++i) ids.push_back(by_gap[i].second);

@@ -11,6 +11,19 @@ namespace monotag {
 MonocularTracker::MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options)
     : camera_(camera), options_(options), extractor_(options.orb) {}
 
+MonocularTracker::MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options, Atlas loaded,
+                                   std::string description)
+    : MonocularTracker(camera, options) {
+  atlas_ = std::move(loaded);
+  loaded_maps_ = static_cast<int>(atlas_.maps().size());
+  loaded_description_ = std::move(description);
+  for (const auto& map : atlas_.maps()) {
+    const int map_index = static_cast<int>(map->id().value());
+    KeyFrameIndex& index = place_index_.try_emplace(map_index, options_.place_recognition).first->second;
+    for (const auto& [id, kf] : map->keyframes()) index.Add(id, KeyPointDescriptors(kf));
+  }
+}
+
 MonocularTracker::~MonocularTracker() = default;
 
 FrameMarkerInput MakeFrameMarkerInput(const std::vector<AdmittedMarker>& static_markers,
@@ -122,6 +135,7 @@ PreparedFrame MonocularTracker::PrepareFrame(int64_t frame, TimestampNs timestam
 void MonocularTracker::ProcessPrepared(PreparedFrame prepared) {
   timings_.extraction_s += prepared.extraction_s;
   const PreparedFrame current = std::move(prepared);
+  if (frames_.empty() && loaded_maps_ > 0) Emit(EventType::kAtlasLoaded, current, -1, loaded_description_);
   TrackedFrame record;
   record.frame = current.frame;
   record.timestamp_ns = current.timestamp_ns;

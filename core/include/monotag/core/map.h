@@ -91,9 +91,26 @@ struct FrameAnchor {
   Rigid3d camera_from_reference;  // camera_from_world = camera_from_reference * reference's
 };
 
+// Everything a map holds but its frame anchors: what an Atlas file keeps (atlas_file.h).
+struct MapParts {
+  MapId id;
+  int revision = 0;
+  bool metric = false;
+  KeyFrameId scale_contradicted_from;
+  std::map<KeyFrameId, KeyFrame> keyframes;
+  std::map<MapPointId, MapPoint> points;
+  std::map<int, MarkerLandmark> markers;
+};
+
+// Why `parts` cannot be a map (an id that does not exist, an observation that is not
+// mutual, a tree with a cycle, ...), or nullopt when it can.
+std::optional<std::string> MapPartsInconsistency(const MapParts& parts);
+
 class Map {
  public:
   explicit Map(MapId id) : id_(id) {}
+  // A map rebuilt from consistent parts (MapPartsInconsistency); new ids follow the largest.
+  static std::unique_ptr<Map> FromParts(MapParts parts);
 
   MapId id() const { return id_; }
   int revision() const { return revision_; }
@@ -156,6 +173,7 @@ class Map {
   // correction: the frames anchored to them have no metric pose.
   void SetScaleContradictedFrom(KeyFrameId keyframe) { scale_contradicted_from_ = keyframe; }
   bool scale_contradicted() const { return scale_contradicted_from_.valid(); }
+  KeyFrameId scale_contradicted_from() const { return scale_contradicted_from_; }
   bool FrameScaleContradicted(FrameId frame) const;
 
   const KeyFrame& keyframe(KeyFrameId id) const;
@@ -193,6 +211,8 @@ std::string MapName(int index);
 class Atlas {
  public:
   Map& CreateMap();
+  // Appends a map whose id is its index (a loaded Atlas); throws otherwise.
+  void Adopt(std::unique_ptr<Map> map);
   Map* current() { return maps_.empty() ? nullptr : maps_.back().get(); }
   const std::vector<std::unique_ptr<Map>>& maps() const { return maps_; }
 

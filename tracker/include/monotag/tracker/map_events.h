@@ -39,6 +39,7 @@ enum class EventType {
   kFinalOptimization,  // global bundle adjustment of a map
   kMarkerLayoutBa,     // marker-only mode: the bundle adjustment of the marker layout
   kRecovery,           // a span of frames without a pose given one by the final map's evidence
+  kAtlasLoaded,        // the run started with the maps of a saved Atlas (--atlas-in)
 };
 
 // The snake_case name written in events.jsonl (`keyframe`, `map_merge`, ...).

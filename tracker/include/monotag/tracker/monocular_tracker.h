@@ -76,6 +76,12 @@ struct PreparedFrame {
 class MonocularTracker {
  public:
   MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options);
+  // Starts with the maps of a saved Atlas (atlas_file.h, already checked against this
+  // camera): from its first frame the run relocalises in them (registered anchors, place
+  // recognition), maps into them, and starts a new map only where none of them is seen.
+  // `description` names the Atlas in the atlas_loaded event.
+  MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options, Atlas loaded,
+                   std::string description);
   ~MonocularTracker();
   // A frame is processed in two halves. PrepareFrame reads no tracker state and may run on
   // another thread while the tracker processes the previous frame; frames must reach
@@ -91,6 +97,7 @@ class MonocularTracker {
   void Finish();
 
   const Atlas& atlas() const { return atlas_; }
+  int loaded_maps() const { return loaded_maps_; }  // maps that came from a saved Atlas
   const std::vector<TrackedFrame>& frames() const { return frames_; }
   const std::vector<MapEvent>& events() const { return events_; }
   const Camera& camera() const { return camera_; }
@@ -188,6 +195,8 @@ class MonocularTracker {
   std::optional<size_t> first_forward_localised_;  // ... of the first frame posed as it came
   std::vector<MapEvent> events_;
   StageTimings timings_;
+  int loaded_maps_ = 0;
+  std::string loaded_description_;  // emitted as atlas_loaded at the first frame
 
   bool tracking_ = false;
   int current_map_ = -1;

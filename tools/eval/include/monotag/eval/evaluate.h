@@ -4,6 +4,7 @@
 // valid intervals, coverage over all input frames, and a primary map chosen by sample count.
 
 #include <nlohmann/json_fwd.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,11 +24,14 @@ struct EvalOptions {
   // Fewer associated poses than this make no score: one pose aligns onto its reference
   // exactly and would report an ATE of 0.
   int min_associated_poses = 10;
+  // Applied to every map instead of fitting one (align "given"): another run's alignment,
+  // so a run in a saved Atlas is scored in the world of the run that made it.
+  std::optional<Sim3d> given_ref_from_est;
 };
 
 struct MapReport {
   std::string map_id;
-  std::string align;  // "se3", "sim3", or "first-pose" when fewer than 3 non-collinear samples
+  std::string align;  // "se3", "sim3", "given", or "first-pose" when fewer than 3 non-collinear samples
   int frames = 0;     // associated (evaluated) frames
   double coverage = 0.0;
   double ate_rmse_m = 0.0, ate_median_m = 0.0, ate_p95_m = 0.0, ate_max_m = 0.0;
@@ -54,6 +58,9 @@ struct EvalReport {
 EvalReport Evaluate(const Estimate& estimate, const Trajectory& reference, const EvalOptions& options);
 
 nlohmann::json ReportToJson(const EvalReport& report);
+// The primary map's alignment of a report written by ReportToJson (its "ref_from_est").
+// Throws ConfigError naming what is missing.
+Sim3d PrimaryAlignmentFromJson(const nlohmann::json& report, const std::string& name);
 // A fixed-width table for terminals and RESULTS.md.
 std::string FormatReportTable(const EvalReport& report);
 

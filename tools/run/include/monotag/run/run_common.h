@@ -21,6 +21,8 @@ struct RunArgs {
   int threads = 0;
   std::string frames;  // "A:B": only input frames A <= index < B
   bool calib_scale = false;  // scale a calibration made at another resolution
+  std::string atlas_in;      // a saved Atlas to start from (modes full and orb)
+  std::string atlas_out;     // where the final Atlas is saved
   bool force = false;
 };
 
