@@ -13,6 +13,7 @@ packages=(
   libcli11-dev
   libyaml-cpp-dev
   libcairo2-dev poppler-utils librsvg2-bin
+  libhdf5-dev python3-h5py colmap
   libgoogle-perftools-dev
   python3 python3-jsonschema
 )

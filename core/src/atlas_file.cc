@@ -169,8 +169,7 @@ struct Decoder {
   KeyFrame GetKeyFrame() {
     KeyFrame kf;
     kf.id = GetId<KeyFrameId>("a keyframe id");
-    in.Get<int64_t>("a keyframe's frame index");
-    kf.frame = FrameId();  // the frame index belonged to the recording that made the keyframe
+    kf.frame = GetId<FrameId>("a keyframe's frame index");
     kf.timestamp_ns = in.Get<int64_t>("a keyframe's timestamp");
     kf.camera_from_world = GetPose("a keyframe pose");
     const size_t n = in.GetCount(92, "a keyframe's keypoints");

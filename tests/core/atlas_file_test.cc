@@ -106,17 +106,12 @@ TEST(AtlasFile, ARoundTripKeepsEveryByte) {
   EXPECT_EQ(map.keyframes().size(), 3u);
   EXPECT_EQ(map.map_points().size(), 20u);
   EXPECT_TRUE(map.markers().at(3).registered);
-  EXPECT_EQ(map.keyframes().begin()->second.frame, FrameId()) << "frame indices belong to the recording that made them";
+  EXPECT_EQ(map.keyframes().rbegin()->second.frame, FrameId(10));
   EXPECT_EQ(loaded.provenance.marker_dictionary, "DICT_4X4_50");
   EXPECT_EQ(loaded.provenance.camera->fx(), 500.0);
-  // Everything but the frame indices survives: the loaded Atlas encodes to the same bytes
-  // once those are put back.
+  // Everything survives: the loaded Atlas encodes to the same bytes.
   Atlas again = std::move(loaded.atlas);
-  for (int k = 0; k < 3; ++k) again.maps()[0]->mutable_keyframe(KeyFrameId(k)).frame = FrameId(5 * k);
-  again.maps()[1]->mutable_keyframe(KeyFrameId(0)).frame = FrameId();
-  Atlas original = MakeAtlas();
-  original.maps()[1]->mutable_keyframe(KeyFrameId(0)).frame = FrameId();
-  EXPECT_EQ(EncodeAtlas(again, Provenance()), EncodeAtlas(original, Provenance()));
+  EXPECT_EQ(EncodeAtlas(again, Provenance()), bytes);
   // New ids follow the loaded ones.
   EXPECT_EQ(again.maps()[0]->AddKeyFrame(KeyFrame()), KeyFrameId(3));
 }

@@ -152,5 +152,49 @@ TEST(Recovery, BlackFramesInAShortGapStayWithoutAPose) {
   }
 }
 
+// The short-gap pass: a tracker that gives up after two lost frames and never resumes in
+// another map (so the black stretch ends tracking and a new map starts from two views, and
+// merges back later) leaves the frames between the black stretch and the new map's second
+// view without a forward pose, though they see the final map. They are recovered
+// (short-gap-pnp) within 1 cm of the truth through the Sim(3) alignment of the frames posed
+// as they came; the black frames stay invalid.
+TEST(Recovery, FramesBesideABlackStretchThatForwardTrackingMissedAreRecovered) {
+  const fs::path rec = Temp("gap");
+  fs::remove_all(rec);
+  fs::copy(DeskLoop("rec150", 150), rec, fs::copy_options::recursive);
+  e2e::BlackenFrames(rec, 60, 65);
+  const fs::path out = Temp("gap_out");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --set tracker.max_lost_frames=2"
+                    " --set tracker.relocalization_other_map_places=0 --out " + out.string() + " --force"),
+            0);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  std::vector<Eigen::Vector3d> est, ref;
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> recovered;  // estimate, truth
+  for (const nlohmann::json& record : ReadJsonLines(out / "frames.jsonl")) {
+    const int frame = record["frame"].get<int>();
+    const nlohmann::json& camera = record["camera"];
+    if (frame >= 60 && frame < 65) {
+      EXPECT_FALSE(camera["valid"].get<bool>()) << "black frame " << frame;
+      continue;
+    }
+    if (!camera["valid"].get<bool>()) continue;
+    const Eigen::Vector3d p = PoseFromJson(camera["world_from_camera"], "est").translation;
+    if (!camera["recovered"].is_null() && camera["recovered"]["method"] == "short-gap-pnp") {
+      EXPECT_GT(frame, 64) << "only frames beside the black stretch";
+      EXPECT_LT(frame, 75);
+      recovered.push_back({p, truth[frame].world_from_body.translation});
+    } else if (camera["recovered"].is_null()) {
+      est.push_back(p);
+      ref.push_back(truth[frame].world_from_body.translation);
+    }
+  }
+  ASSERT_FALSE(recovered.empty()) << "forward tracking missed no frame beside the black stretch";
+  const auto ref_from_est = AlignUmeyama(est, ref, /*estimate_scale=*/true);
+  ASSERT_TRUE(ref_from_est.has_value());
+  for (const auto& [e, r] : recovered) EXPECT_LT(((*ref_from_est) * e - r).norm(), 0.01);
+  const nlohmann::json summary = e2e::ReadJson(out / "summary.json");
+  EXPECT_EQ(summary["recovered_frames"]["short-gap-pnp"].get<size_t>(), recovered.size());
+}
+
 }  // namespace
 }  // namespace monotag

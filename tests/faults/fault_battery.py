@@ -647,6 +647,17 @@ case("atlas_out_inside_out", ["run", "{input}", "--atlas-out", "{out}/map.atlas"
 case("atlas_out_is_a_folder", ["run", "{input}", "--atlas-out", "{case}", "--out", "{out}", "--force"], 3,
      ["is a folder"], setup=with_input())
 
+case("export_not_a_run", ["export", "{input}", "--format", "tum", "--out", "{out}"], 3,
+     ["not the output of a finished run"], setup=with_input())
+case("export_colmap_without_atlas", ["export", "{prev}", "--format", "colmap", "--out", "{out}"], 2, ["--atlas-out"],
+     setup=with_input(), protect=("input", "prev"))
+case("export_damaged_atlas", ["export", "{prev}", "--format", "ply", "--atlas", "{atlas}", "--out", "{out}"], 3,
+     ["truncated"], setup=atlas_file(lambda d: d[:100]), protect=("input", "prev", "atlas"))
+case("export_unknown_format", ["export", "{prev}", "--format", "obj", "--out", "{out}"], 2, ["obj"],
+     setup=with_input(), protect=("input", "prev"))
+case("export_out_exists", ["export", "{prev}", "--format", "tum", "--out", "{out}"], 3, ["--force"],
+     setup=with_input(existing_output), protect=("input", "prev", "out"))
+
 # ---------------------------------------------------------------------------------------
 # No pose without evidence: black frames inside tracked motion stay invalid in every mode.
 

@@ -8,6 +8,7 @@ add_executable(monotag
   detect_command.cc
   detection_drawing.cc
   eval_command.cc
+  export_command.cc
   id_list.cc
   print_command.cc
   run_command.cc
@@ -16,7 +17,7 @@ add_executable(monotag
 )
 target_link_libraries(monotag PRIVATE
   monotag::core monotag::frontend monotag::backend monotag::plugins monotag::tracker monotag::synth monotag::eval
-  monotag::run monotag::calib
+  monotag::run monotag::calib monotag::export
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio monotag_warnings)
 # tcmalloc for the CLI: every keyframe builds and frees Ceres problems of ~20k residual

@@ -16,6 +16,10 @@ MonocularTracker::MonocularTracker(const Camera& camera, const MonocularTrackerO
     : MonocularTracker(camera, options) {
   atlas_ = std::move(loaded);
   loaded_maps_ = static_cast<int>(atlas_.maps().size());
+  // Their frame indices count another recording's frames: no pass may take them for near
+  // in time to this one's.
+  for (const auto& map : atlas_.maps())
+    for (const auto& [id, kf] : map->keyframes()) map->mutable_keyframe(id).frame = FrameId();
   loaded_description_ = std::move(description);
   for (const auto& map : atlas_.maps()) {
     const int map_index = static_cast<int>(map->id().value());

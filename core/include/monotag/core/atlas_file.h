@@ -5,7 +5,8 @@
 // with (camera, marker dictionary, ORB pyramid), so that a later recording of the same
 // place localises in the same world. A versioned binary format: a 32-byte header (magic,
 // version, payload size, FNV-1a checksum of the payload) and a little-endian payload.
-// Frame anchors are not saved: they belong to the recording that made the Atlas.
+// Frame anchors are not saved: they belong to the recording that made the Atlas (keyframes
+// keep the index of the frame they were made from, in that recording).
 
 #include <cstdint>
 #include <optional>
