@@ -658,6 +658,13 @@ case("export_unknown_format", ["export", "{prev}", "--format", "obj", "--out", "
 case("export_out_exists", ["export", "{prev}", "--format", "tum", "--out", "{out}"], 3, ["--force"],
      setup=with_input(existing_output), protect=("input", "prev", "out"))
 
+case("replay_not_a_run", ["replay", "{input}", "--video", "{case}_replay.avi"], 3,
+     ["not the output of a finished run"], setup=with_input())
+case("replay_unknown_container", ["replay", "{prev}", "--video", "{case}_replay.gif"], 2, [".avi or .mp4"],
+     setup=with_input(), protect=("input", "prev"))
+case("replay_video_exists", ["replay", "{prev}", "--video", "{input}/camera.yaml"], 3, ["--force"],
+     setup=with_input(), protect=("input", "prev"))
+
 # ---------------------------------------------------------------------------------------
 # No pose without evidence: black frames inside tracked motion stay invalid in every mode.
 

@@ -35,9 +35,13 @@ def validator(store, name):
 
 def validate_output(store, out):
     checks = {"frame": validator(store, "frame.schema.json"), "event": validator(store, "event.schema.json"),
-              "summary": validator(store, "summary.schema.json"), "marker_map": validator(store, "marker_map.schema.json")}
+              "summary": validator(store, "summary.schema.json"), "marker_map": validator(store, "marker_map.schema.json"),
+              "pose_features": validator(store, "pose_features.schema.json")}
     count = 0
-    for kind, name in (("frame", "frames.jsonl"), ("event", "events.jsonl")):
+    for kind, name in (("frame", "frames.jsonl"), ("event", "events.jsonl"), ("pose_features", "pose_features.jsonl")):
+        if kind == "pose_features" and not os.path.exists(os.path.join(out, name)):
+            assert json.load(open(os.path.join(out, "summary.json")))["mode"] == "markers", f"{out}: no {name}"
+            continue  # mode markers makes no ORB pose
         with open(os.path.join(out, name)) as f:
             for number, line in enumerate(f, 1):
                 error = jsonschema.exceptions.best_match(checks[kind].iter_errors(json.loads(line)))

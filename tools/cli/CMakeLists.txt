@@ -14,6 +14,9 @@ add_executable(monotag
   run_command.cc
   synth_command.cc
   trajectory_plot.cc
+  video_sink.cc
+  replay_command.cc
+  replay_drawing.cc
 )
 target_link_libraries(monotag PRIVATE
   monotag::core monotag::frontend monotag::backend monotag::plugins monotag::tracker monotag::synth monotag::eval

@@ -86,7 +86,7 @@ void RunDetect(const DetectArgs& args) {
   if (marker_config) config.admission.cells = MakeMarkerPattern(marker_config->dictionary, 0).cells;
   const int64_t count = recording.frames->frame_count();
   std::unique_ptr<AnnotationWriter> annotations;
-  if (!args.annotate.empty()) annotations = std::make_unique<AnnotationWriter>(args.annotate, count == 1, 30.0);
+  if (!args.annotate.empty()) annotations = std::make_unique<AnnotationWriter>(args.annotate, count == 1);
 
   nlohmann::json frames = nlohmann::json::array();
   Progress progress("detect");
@@ -122,10 +122,11 @@ void RunDetect(const DetectArgs& args) {
     }
     total_detections += static_cast<int64_t>(detections.size());
     frames.push_back({{"frame", frame.index}, {"timestamp_s", NsToSeconds(frame.timestamp_ns)}, {"detections", list}});
-    if (annotations) annotations->Write(frame.index, frame.image, detections);
+    if (annotations) annotations->Write(frame.index, frame.timestamp_ns, frame.image, detections);
     progress.Update(static_cast<int>(frame.index + 1), static_cast<int>(count));
   }
   progress.Finish();
+  if (annotations) annotations->Finish();
   const nlohmann::json out = {{"schema", "monotag.detections/1"},
                               {"input", args.input},
                               {"detector", detector->name()},

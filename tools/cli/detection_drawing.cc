@@ -2,27 +2,30 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
+#include "video_sink.h"
 
 namespace monotag::cli {
 namespace fs = std::filesystem;
 
 class AnnotationWriter::Impl {
  public:
-  Impl(std::string path, bool single_image, double fps) : path_(std::move(path)), fps_(fps) {
+  Impl(std::string path, bool single_image) : path_(std::move(path)) {
     const std::string ext = fs::path(path_).extension().string();
     mode_ = (ext == ".png" || ext == ".jpg") ? kImage : (ext == ".avi" || ext == ".mp4") ? kVideo : kFolder;
     if (mode_ == kImage && !single_image)
       throw ConfigError("--annotate '" + path_ + "' is one image but the input has several frames (give a folder or .avi)");
     if (mode_ == kFolder) fs::create_directories(path_);
+    if (mode_ == kVideo) video_ = std::make_unique<VideoSink>(path_);
   }
 
-  void Write(int64_t frame, const Image& image, const std::vector<MarkerDetection>& detections) {
+  void Write(int64_t frame, TimestampNs timestamp_ns, const Image& image, const std::vector<MarkerDetection>& detections) {
     cv::Mat canvas;
     const cv::Mat gray(image.height, image.width, image.channels == 1 ? CV_8UC1 : CV_8UC3,
                        const_cast<uint8_t*>(image.pixels.data()));
@@ -36,10 +39,7 @@ class AnnotationWriter::Impl {
                   cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 80, 0), 1, cv::LINE_AA);
     }
     if (mode_ == kVideo) {
-      if (!video_.isOpened() &&
-          !video_.open(path_, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps_, canvas.size()))
-        throw IoError("cannot write video '" + path_ + "'");
-      video_.write(canvas);
+      video_->Write(canvas, timestamp_ns);
       return;
     }
     std::string path = path_;
@@ -53,19 +53,24 @@ class AnnotationWriter::Impl {
     WriteFileAtomically(path, std::string(encoded.begin(), encoded.end()));
   }
 
+  void Finish() {
+    if (video_) video_->Close();
+  }
+
  private:
   enum Mode { kImage, kVideo, kFolder };
   std::string path_;
-  double fps_;
   Mode mode_;
-  cv::VideoWriter video_;
+  std::unique_ptr<VideoSink> video_;
 };
 
-AnnotationWriter::AnnotationWriter(std::string path, bool single_image, double fps)
-    : impl_(new Impl(std::move(path), single_image, fps)) {}
+AnnotationWriter::AnnotationWriter(std::string path, bool single_image)
+    : impl_(new Impl(std::move(path), single_image)) {}
 AnnotationWriter::~AnnotationWriter() { delete impl_; }
-void AnnotationWriter::Write(int64_t frame, const Image& image, const std::vector<MarkerDetection>& detections) {
-  impl_->Write(frame, image, detections);
+void AnnotationWriter::Write(int64_t frame, TimestampNs timestamp_ns, const Image& image,
+                             const std::vector<MarkerDetection>& detections) {
+  impl_->Write(frame, timestamp_ns, image, detections);
 }
+void AnnotationWriter::Finish() { impl_->Finish(); }
 
 }  // namespace monotag::cli

@@ -11,6 +11,7 @@
 #include "detect_command.h"
 #include "eval_command.h"
 #include "export_command.h"
+#include "replay_command.h"
 #include "monotag/backend/solver_logging.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/logging.h"
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   monotag::cli::AddPrintCommand(&app);
   monotag::cli::AddBenchCommand(&app);
   monotag::cli::AddExportCommand(&app);
+  monotag::cli::AddReplayCommand(&app);
   // CLI11 says only "a subcommand is required" for a misspelt one: name it.
   int first = 1;  // the first argument after the global options
   while (first < argc && argv[first][0] == '-')

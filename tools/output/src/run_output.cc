@@ -1,5 +1,6 @@
 #include "monotag/output/run_output.h"
 
+#include <cstdio>
 #include <filesystem>
 
 #include "monotag/backend/marker_bundle_adjustment.h"
@@ -7,6 +8,7 @@
 #include "monotag/core/json_geometry.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/core/version.h"
+#include "monotag/frontend/calibration_io.h"
 
 namespace monotag {
 namespace {
@@ -69,6 +71,24 @@ void RunOutput::WriteEvents(const std::vector<MapEvent>& events) {
   std::string text;
   for (const MapEvent& e : events) text += EventToJson(e).dump() + "\n";
   WriteFileAtomically(path() + "/events.jsonl", text);
+}
+
+void RunOutput::WriteCamera(const Camera& camera) { WriteCalibrationYaml(path() + "/camera.yaml", camera); }
+
+void RunOutput::WritePoseFeatures(const std::vector<TrackedFrame>& frames) {
+  std::string text;
+  char number[32];
+  for (const TrackedFrame& t : frames) {
+    if (t.pose_keypoints_px.empty()) continue;
+    text += "{\"frame\":" + std::to_string(t.frame) + ",\"keypoints_px\":[";
+    for (size_t i = 0; i < t.pose_keypoints_px.size(); ++i) {
+      std::snprintf(number, sizeof(number), "%s[%.1f,%.1f]", i ? "," : "", t.pose_keypoints_px[i].x(),
+                    t.pose_keypoints_px[i].y());
+      text += number;
+    }
+    text += "]}\n";
+  }
+  WriteFileAtomically(path() + "/pose_features.jsonl", text);
 }
 
 void RunOutput::WriteSummary(const nlohmann::json& summary) {

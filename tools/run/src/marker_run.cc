@@ -63,6 +63,7 @@ void RunMarkerMode(const RunArgs& args, RunConfig config, Recording recording) {
   output.WriteTrajectories(log, publication.maps);
   output.WriteMarkerMap(publication.maps);
   output.WriteEvents(publication.events);
+  output.WriteCamera(*camera);
   nlohmann::json summary = RunSummaryJson({"markers", args.input, true}, log, publication);
   summary["observation_cache"] = {{"key", setup.cache_key}, {"reused_frames", front_end.cache_hits()}};
   summary["bundle"] = {{"initial_rms_px", result.bundle.initial_rms_px},

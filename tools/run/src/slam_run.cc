@@ -194,6 +194,8 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
   output.WriteTrajectories(log, publication.maps);
   if (setup) output.WriteMarkerMap(publication.maps);
   output.WriteEvents(publication.events);
+  output.WriteCamera(*camera);
+  output.WritePoseFeatures(tracker->frames());
   nlohmann::json summary = RunSummaryJson({config.mode, args.input, setup.has_value()}, log, publication);
   if (front_end) summary["observation_cache"] = {{"key", setup->cache_key}, {"reused_frames", front_end->cache_hits()}};
   summary["timings_s"] = TimingsJson(timings, tracker->timings(), config.threads);

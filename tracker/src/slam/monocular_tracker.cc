@@ -55,6 +55,10 @@ void MonocularTracker::SetSupport(const Map& map, const PreparedFrame& frame,
   const PoseSupport support = meter.Result(options);
   record->rms_px = support.rms_px;
   record->confidence = support.confidence;
+  record->pose_keypoints_px.clear();
+  const size_t step = matches.size() / TrackedFrame::kMaxPoseKeypoints + 1;
+  for (size_t i = 0; i < matches.size(); i += step)
+    record->pose_keypoints_px.push_back(frame.features.keypoints[matches[i].first].pixel.cast<float>());
 }
 
 KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PreparedFrame& frame, const Rigid3d& camera_from_world) {

@@ -61,6 +61,10 @@ struct TrackedFrame {
   // still pose it from the final map's registered anchors (then cleared).
   std::vector<KeyFrameMarker> markers_without_metric_pose;
   std::optional<FrameRecovery> recovered;  // set by the final pass
+  // Up to kMaxPoseKeypoints of the ORB keypoints that carry the pose, spread over the
+  // inliers (what `monotag replay` draws); empty for marker-only poses.
+  std::vector<Eigen::Vector2f> pose_keypoints_px;
+  static constexpr int kMaxPoseKeypoints = 200;
 };
 
 // A frame's image evidence, extracted before the tracker sees it: a pure function of the

@@ -1,7 +1,7 @@
 #pragma once
 // The output folder of `monotag run` (docs/outputs.md), one writer per file kind, shared by
-// every mode: frames.jsonl, maps/<map_id>.tum, marker_map.json, events.jsonl, summary.json
-// and effective_config.json. The folder is assembled in OUT.partial and moved into place by
+// every mode: frames.jsonl, maps/<map_id>.tum, marker_map.json, events.jsonl, summary.json,
+// effective_config.json, camera.yaml and (SLAM modes) pose_features.jsonl. The folder is assembled in OUT.partial and moved into place by
 // Commit(); an interrupted run leaves OUT untouched and OUT.partial with what it had written.
 
 #include <nlohmann/json.hpp>
@@ -10,6 +10,7 @@
 
 #include "monotag/core/staged_directory.h"
 #include "monotag/output/frame_log.h"
+#include "monotag/tracker/monocular_tracker.h"
 #include "monotag/tracker/map_events.h"
 #include "monotag/tracker/publication.h"
 
@@ -36,6 +37,10 @@ class RunOutput {
   void WriteTrajectories(const FrameLog& log, const std::vector<PublishedMap>& maps);
   void WriteMarkerMap(const std::vector<PublishedMap>& maps);
   void WriteEvents(const std::vector<MapEvent>& events);
+  // camera.yaml: the calibration the run used (scaled when --calib-scale asked for it).
+  void WriteCamera(const Camera& camera);
+  // pose_features.jsonl: per posed frame, the ORB keypoints that carry its pose (SLAM modes).
+  void WritePoseFeatures(const std::vector<TrackedFrame>& frames);
   void WriteSummary(const nlohmann::json& summary);
   void Commit() { staged_.Commit(); }
 
