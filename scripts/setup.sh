@@ -15,7 +15,7 @@ packages=(
   libcairo2-dev poppler-utils librsvg2-bin
   libhdf5-dev python3-h5py colmap
   libgoogle-perftools-dev
-  python3 python3-jsonschema
+  python3 python3-jsonschema python3-matplotlib
 )
 
 missing=()

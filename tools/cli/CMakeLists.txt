@@ -16,8 +16,12 @@ add_executable(monotag
   trajectory_plot.cc
   video_sink.cc
   replay_command.cc
+  report_command.cc
   replay_drawing.cc
 )
+# `monotag report` draws with this script (Debian's python3-matplotlib).
+target_compile_definitions(monotag PRIVATE
+  MONOTAG_REPORT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/report/monotag_report.py")
 target_link_libraries(monotag PRIVATE
   monotag::core monotag::frontend monotag::backend monotag::plugins monotag::tracker monotag::synth monotag::eval
   monotag::run monotag::calib monotag::export

@@ -12,6 +12,7 @@
 #include "eval_command.h"
 #include "export_command.h"
 #include "replay_command.h"
+#include "report_command.h"
 #include "monotag/backend/solver_logging.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/logging.h"
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   monotag::cli::AddBenchCommand(&app);
   monotag::cli::AddExportCommand(&app);
   monotag::cli::AddReplayCommand(&app);
+  monotag::cli::AddReportCommand(&app);
   // CLI11 says only "a subcommand is required" for a misspelt one: name it.
   int first = 1;  // the first argument after the global options
   while (first < argc && argv[first][0] == '-')
