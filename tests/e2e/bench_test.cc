@@ -75,5 +75,37 @@ TEST(Bench, ASuiteScoresItsEntriesAndHoldsThemToTheBaseline) {
   EXPECT_NE(printed.find("unknown metric 'ate'"), std::string::npos) << printed;
 }
 
+// Odin-style: a scenario rendered with a device's odometry at 200 Hz (a body fixed to the
+// camera, its clock 7 ms ahead, `synth --odometry-hz`), scored through the known extrinsic
+// and offset with the reference interpolated at the images' times, gives the score of the
+// camera's own ground truth.
+TEST(Bench, DeviceOdometryAt200HzReproducesTheGroundTruthScore) {
+  const fs::path dir = Temp("odin");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const nlohmann::json extrinsic = {{"t_m", {0.0, -0.02, -0.04}}, {"q_wxyz", {0.5, 0.5, -0.5, 0.5}}};
+  const nlohmann::json suite = {
+      {"schema", "monotag.bench_suite/1"},
+      {"entries",
+       {{{"name", "truth"}, {"scenario", "desk_loop"}, {"frames", 60}, {"mode", "full"}},
+        {{"name", "odin"}, {"scenario", "desk_loop"}, {"frames", 60}, {"mode", "full"}, {"odometry_hz", 200},
+         {"reference", {{"path", "gt/odometry.tum"}, {"camera_from_body", extrinsic}, {"time_offset_s", 0.007}}}}}}};
+  WriteFileAtomically((dir / "suite.json").string(), suite.dump(2));
+  ASSERT_EQ(Monotag("bench " + (dir / "suite.json").string() + " --out " + (dir / "out").string() + " --jobs 2"), 0);
+  std::map<std::string, nlohmann::json> entries;
+  const nlohmann::json report = e2e::ReadJson(dir / "out" / "report.json");
+  for (const auto& e : report["entries"]) entries[e["name"].get<std::string>()] = e;
+  ASSERT_EQ(entries.size(), 2u);
+  const nlohmann::json described = e2e::ReadJson(dir / "out" / "recordings" / "desk_loop_seed1_frames60_odometry200" /
+                                                 "gt" / "odometry.json");
+  EXPECT_DOUBLE_EQ(described["time_offset_s"].get<double>(), 0.007);
+  EXPECT_EQ(described["camera_from_body"]["t_m"], extrinsic["t_m"]);
+  const double truth = entries["truth"]["metrics"]["se3_ate_mm"].get<double>();
+  EXPECT_GT(truth, 0.0);
+  EXPECT_NEAR(entries["odin"]["metrics"]["se3_ate_mm"].get<double>(), truth, 0.02);
+  EXPECT_DOUBLE_EQ(entries["odin"]["metrics"]["primary_coverage"].get<double>(), 1.0);
+  EXPECT_EQ(entries["odin"]["frames_without_reference"], 0);
+}
+
 }  // namespace
 }  // namespace monotag

@@ -86,13 +86,15 @@ EntryResult RunEntry(const std::string& self, const BenchEntry& entry, const fs:
       // One rendering per scenario, seed and length, shared by the entries that use it.
       recording = dir / "recordings" /
                   (entry.scenario + "_seed" + std::to_string(entry.seed) +
-                   (entry.frames > 0 ? "_frames" + std::to_string(entry.frames) : std::string()));
+                   (entry.frames > 0 ? "_frames" + std::to_string(entry.frames) : std::string()) +
+                   (entry.odometry_hz > 0 ? "_odometry" + std::to_string(std::lround(entry.odometry_hz)) : std::string()));
       static std::mutex rendering;
       const std::lock_guard<std::mutex> lock(rendering);
       if (!fs::exists(recording / "recording.json")) {
         std::string command = Quote(self) + " -v 0 synth --scenario " + Quote(entry.scenario) + " --seed " +
                               std::to_string(entry.seed) + " --out " + Quote(recording.string()) + " --force";
         if (entry.frames > 0) command += " --frames " + std::to_string(entry.frames);
+        if (entry.odometry_hz > 0) command += " --odometry-hz " + std::to_string(entry.odometry_hz);
         if (Shell(command, dir / "logs" / (entry.name + ".synth.log")) != 0)
           throw RunError("rendering scenario '" + entry.scenario + "' failed: " +
                          LastLine(dir / "logs" / (entry.name + ".synth.log")));
@@ -115,7 +117,9 @@ EntryResult RunEntry(const std::string& self, const BenchEntry& entry, const fs:
     std::vector<TimestampNs> times;
     for (const eval::EstimatedPose& p : estimate.poses) times.push_back(p.timestamp_ns);
     const std::string reference_path =
-        entry.reference.path.empty() ? (recording / "gt" / "camera.tum").string() : entry.reference.path;
+        entry.reference.path.empty()                  ? (recording / "gt" / "camera.tum").string()
+        : fs::path(entry.reference.path).is_absolute() ? entry.reference.path
+                                                       : (recording / entry.reference.path).string();
     const eval::ReferenceAtTimes reference = eval::ReferenceAt(ReadTrajectory(reference_path), times, entry.reference.model);
     result.frames_without_reference = reference.unreferenced;
     eval::EvalOptions options;

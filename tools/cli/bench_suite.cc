@@ -59,6 +59,7 @@ BenchSuite ReadBenchSuite(const std::string& path) {
     ef.Get("scenario", &e.scenario);
     ef.Get("seed", &e.seed);
     ef.Get("frames", &e.frames);
+    ef.Get("odometry_hz", &e.odometry_hz);
     ef.Get("mode", &e.mode);
     ef.Get("set", &e.sets);
     ef.Get("tolerances", &e.tolerances);
@@ -89,8 +90,10 @@ BenchSuite ReadBenchSuite(const std::string& path) {
       if (const nlohmann::json* extrinsic = rf.Child("camera_from_body"))
         e.reference.model.camera_from_body = PoseFromJson(*extrinsic, where + ".reference.camera_from_body");
       rf.Finish();
-      e.reference.path = Resolve(base, e.reference.path);
+      if (e.scenario.empty() || fs::path(e.reference.path).is_absolute()) e.reference.path = Resolve(base, e.reference.path);
     }
+    if (e.odometry_hz < 0.0 || (e.odometry_hz > 0.0 && e.scenario.empty()))
+      throw ConfigError(where + ": 'odometry_hz' must be positive and belongs to a scenario entry");
     if (e.reference.path.empty() && e.scenario.empty())
       throw ConfigError(where + ": a recording needs a 'reference' with a 'path'");
     suite.entries.push_back(std::move(e));

@@ -22,8 +22,10 @@ struct BenchEntry {
   std::string scenario;   // a built-in scenario, rendered into DIR/recordings/<name>
   int seed = 1;
   int frames = 0;         // 0: the scenario's
+  double odometry_hz = 0.0;  // a scenario rendered with device odometry (gt/odometry.tum) at this rate
   std::string mode = "full";
   std::vector<std::string> sets;  // key=value, as `monotag run --set`
+  // For a scenario, a relative reference path lies inside its rendering (gt/odometry.tum).
   BenchReference reference;
   // Allowed change against the baseline: errors may grow by this many mm, shares may
   // drop by this much, time × video may grow by this factor; absent: not checked.

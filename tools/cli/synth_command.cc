@@ -24,6 +24,7 @@ struct SynthArgs {
   int seed = 1;
   int frames = 0;
   double fps = 0.0;
+  double odometry_hz = 0.0;
   std::string camera;
   std::string resolution;
   int threads = 2;
@@ -74,6 +75,7 @@ void RunSynth(const SynthArgs& args) {
   synth::WriteOptions options;
   options.force = args.force;
   options.num_threads = args.threads;
+  options.odometry_hz = args.odometry_hz;
   options.progress = [&](int done, int total) { progress.Update(done, total); };
   const synth::WriteStats stats = synth::WriteSyntheticRecording(scene, args.out, options);
   progress.Finish();
@@ -95,6 +97,9 @@ void AddSynthCommand(CLI::App* app) {
   cmd->add_option("--out", args->out, "Recording folder to create");
   cmd->add_option("--seed", args->seed, "Random seed (textures, jitter, noise)");
   cmd->add_option("--frames", args->frames, "Number of frames (default: the scenario's)")->check(CLI::Range(1, 10000000));
+  cmd->add_option("--odometry-hz", args->odometry_hz,
+                  "Also write gt/odometry.tum: a device body fixed to the camera at this rate, its clock 7 ms ahead")
+      ->check(CLI::Range(1.0, 10000.0));
   cmd->add_option("--fps", args->fps, "Frame rate: the scenario's path over its duration at this rate (default 30)")
       ->check(CLI::Range(0.1, 1000.0));
   cmd->add_option("--camera", args->camera, "Camera model: pinhole, radtan or fisheye")

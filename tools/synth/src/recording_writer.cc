@@ -12,6 +12,7 @@
 #include "monotag/core/stopwatch.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/frontend/calibration_io.h"
+#include "monotag/synth/motion.h"
 #include "monotag/synth/renderer.h"
 #include "monotag/synth/scene_json.h"
 
@@ -29,7 +30,35 @@ json CornersJson(const std::vector<Eigen::Vector3d>& corners) {
 
 std::string Dump(const json& j) { return j.dump(2) + "\n"; }
 
+// The body's pose at `hz` over the scene's duration, stamped on the odometry clock.
+void WriteOdometry(const Scene& scene, double hz, const fs::path& root) {
+  const CameraMotion motion(scene.camera_path, scene.jitter);
+  const Rigid3d camera_from_body = CameraFromOdometryBody();
+  // Samples on the device's own clock (0, 1/hz, ...) until one past the last image, as a
+  // device that runs before and after the camera gives them.
+  const double last_s = (scene.frames - 1) / scene.fps + kOdometryClockOffsetS;
+  Trajectory odometry;
+  for (int64_t i = 0; (i - 1) / hz <= last_s + 1e-9; ++i) {
+    const double clock_s = i / hz;
+    odometry.push_back(
+        {SecondsToNs(clock_s), motion.WorldFromCamera(clock_s - kOdometryClockOffsetS) * camera_from_body});
+  }
+  WriteTumTrajectory((root / "gt" / "odometry.tum").string(), odometry);
+  const nlohmann::json description = {{"rate_hz", hz},
+                                      {"camera_from_body", PoseToJson(camera_from_body)},
+                                      {"time_offset_s", kOdometryClockOffsetS},
+                                      {"about", "world_from_body of a device fixed to the camera; its clock runs "
+                                                "time_offset_s ahead of the images'"}};
+  WriteFileAtomically((root / "gt" / "odometry.json").string(), description.dump(2) + "\n");
+}
+
 }  // namespace
+
+Rigid3d CameraFromOdometryBody() {
+  Eigen::Matrix3d rotation;  // body x forward -> camera z, body y left -> camera -x, body z up -> camera -y
+  rotation << 0, -1, 0, 0, 0, -1, 1, 0, 0;
+  return Rigid3d(Eigen::Quaterniond(rotation), Eigen::Vector3d(0.0, -0.02, -0.04));
+}
 
 WriteStats WriteSyntheticRecording(const Scene& scene, const std::string& out_path,
                                    const WriteOptions& options) {
@@ -114,6 +143,7 @@ WriteStats WriteSyntheticRecording(const Scene& scene, const std::string& out_pa
   WriteTumTrajectory((root / "gt" / "camera.tum").string(), camera_truth);
   for (size_t c = 0; c < body_truth.size(); ++c)
     WriteTumTrajectory((root / "gt" / (scene.constellations[c].name + ".tum")).string(), body_truth[c]);
+  if (options.odometry_hz > 0.0) WriteOdometry(scene, options.odometry_hz, root);
   staged.Commit();
   stats.frames = scene.frames;
   stats.total_seconds = total.Seconds();

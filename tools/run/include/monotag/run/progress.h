@@ -1,7 +1,10 @@
 #pragma once
-// Progress on long work: a redrawn bar on a terminal, a plain log line every 10 % otherwise.
+// Progress on long work: on a terminal a redrawn bar with the rate and the time left, a log
+// line every 10 % otherwise (with the same figures); nothing at -v 0 (below info).
 
 #include <string>
+
+#include "monotag/core/stopwatch.h"
 
 namespace monotag {
 
@@ -16,6 +19,7 @@ class Progress {
   bool terminal_;
   int last_decile_ = -1;
   bool drawn_ = false;
+  Stopwatch watch_;
 };
 
 }  // namespace monotag
