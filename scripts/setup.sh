@@ -14,6 +14,7 @@ packages=(
   libyaml-cpp-dev
   libcairo2-dev poppler-utils librsvg2-bin
   libhdf5-dev python3-h5py colmap
+  parallel slurm-wlm munge
   libgoogle-perftools-dev
   python3 python3-jsonschema python3-matplotlib
 )

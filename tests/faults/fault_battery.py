@@ -665,6 +665,19 @@ case("replay_unknown_container", ["replay", "{prev}", "--video", "{case}_replay.
 case("replay_video_exists", ["replay", "{prev}", "--video", "{input}/camera.yaml"], 3, ["--force"],
      setup=with_input(), protect=("input", "prev"))
 
+case("batch_missing_input", ["batch", "{case}/list.txt", "--out", "{out}"], 3, ["does not exist"],
+     setup=with_input(lambda r, c: (c["case"].mkdir(parents=True, exist_ok=True),
+                                    (c["case"] / "list.txt").write_text("nowhere\n"))))
+case("batch_empty_manifest", ["batch", "{case}/list.txt", "--out", "{out}"], 2, ["lists no recording"],
+     setup=with_input(lambda r, c: (c["case"].mkdir(parents=True, exist_ok=True),
+                                    (c["case"] / "list.txt").write_text("# nothing\n"))))
+case("batch_bad_schema", ["batch", "{case}/batch.json", "--out", "{out}"], 2, ["monotag.batch/1"],
+     setup=with_input(lambda r, c: (c["case"].mkdir(parents=True, exist_ok=True),
+                                    (c["case"] / "batch.json").write_text('{"schema": "x", "recordings": []}'))))
+case("batch_out_foreign_folder", ["batch", "{case}/list.txt", "--out", "{prev}"], 3, ["not a batch"],
+     setup=with_input(lambda r, c: (c["case"].mkdir(parents=True, exist_ok=True),
+                                    (c["case"] / "list.txt").write_text(str(r) + "\n"))), protect=("input", "prev"))
+
 # ---------------------------------------------------------------------------------------
 # No pose without evidence: black frames inside tracked motion stay invalid in every mode.
 

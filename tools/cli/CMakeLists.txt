@@ -12,6 +12,8 @@ add_executable(monotag
   id_list.cc
   print_command.cc
   run_command.cc
+  shell.cc
+  batch_command.cc
   synth_command.cc
   trajectory_plot.cc
   video_sink.cc

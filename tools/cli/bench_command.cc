@@ -21,6 +21,7 @@
 #include "monotag/core/trajectory.h"
 #include "monotag/eval/estimate.h"
 #include "monotag/eval/evaluate.h"
+#include "shell.h"
 
 namespace monotag::cli {
 namespace {
@@ -44,24 +45,6 @@ struct EntryResult {
   int64_t frames = 0;
   int frames_without_reference = 0;
 };
-
-std::string Quote(const std::string& text) { return "'" + text + "'"; }  // paths hold no quotes (checked)
-
-int Shell(const std::string& command, const fs::path& log) {
-  const int status = std::system((command + " > " + Quote(log.string()) + " 2>&1").c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string LastLine(const fs::path& log) {
-  std::string text;
-  try {
-    text = ReadTextFile(log.string());
-  } catch (const Error&) {
-    return "";
-  }
-  while (!text.empty() && text.back() == '\n') text.pop_back();
-  return text.substr(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
-}
 
 // Duration of the video: first to last frame plus one median frame period.
 double VideoSeconds(const fs::path& frames_jsonl) {
@@ -91,23 +74,23 @@ EntryResult RunEntry(const std::string& self, const BenchEntry& entry, const fs:
       static std::mutex rendering;
       const std::lock_guard<std::mutex> lock(rendering);
       if (!fs::exists(recording / "recording.json")) {
-        std::string command = Quote(self) + " -v 0 synth --scenario " + Quote(entry.scenario) + " --seed " +
-                              std::to_string(entry.seed) + " --out " + Quote(recording.string()) + " --force";
+        std::string command = ShellQuote(self) + " -v 0 synth --scenario " + ShellQuote(entry.scenario) + " --seed " +
+                              std::to_string(entry.seed) + " --out " + ShellQuote(recording.string()) + " --force";
         if (entry.frames > 0) command += " --frames " + std::to_string(entry.frames);
         if (entry.odometry_hz > 0) command += " --odometry-hz " + std::to_string(entry.odometry_hz);
-        if (Shell(command, dir / "logs" / (entry.name + ".synth.log")) != 0)
+        if (RunLogged(command, dir / "logs" / (entry.name + ".synth.log")) != 0)
           throw RunError("rendering scenario '" + entry.scenario + "' failed: " +
                          LastLine(dir / "logs" / (entry.name + ".synth.log")));
       }
     }
     result.recording = recording.string();
     const fs::path out = dir / "runs" / entry.name;
-    std::string command = Quote(self) + " -v 1 run " + Quote(recording.string()) + " --mode " + entry.mode + " --out " +
-                          Quote(out.string()) + " --force";
-    for (const std::string& set : entry.sets) command += " --set " + Quote(set);
-    for (const std::string& set : global_sets) command += " --set " + Quote(set);
+    std::string command = ShellQuote(self) + " -v 1 run " + ShellQuote(recording.string()) + " --mode " + entry.mode + " --out " +
+                          ShellQuote(out.string()) + " --force";
+    for (const std::string& set : entry.sets) command += " --set " + ShellQuote(set);
+    for (const std::string& set : global_sets) command += " --set " + ShellQuote(set);
     const Stopwatch watch;
-    const int code = Shell(command, dir / "logs" / (entry.name + ".run.log"));
+    const int code = RunLogged(command, dir / "logs" / (entry.name + ".run.log"));
     const double wall_s = watch.Seconds();
     if (code != 0)
       throw RunError("monotag run exited " + std::to_string(code) + ": " + LastLine(dir / "logs" / (entry.name + ".run.log")));
@@ -230,7 +213,7 @@ void RunBench(const BenchArgs& args) {
   if (!suite.baseline.empty() && fs::exists(suite.baseline) && !args.update_baseline)
     baseline = nlohmann::json::parse(ReadTextFile(suite.baseline))["entries"];
 
-  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  const std::string self = SelfExecutable();
   std::vector<EntryResult> results(suite.entries.size());
   std::atomic<size_t> next{0};
   std::mutex log_mutex;

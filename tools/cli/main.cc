@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <spdlog/spdlog.h>
 
+#include "batch_command.h"
 #include "bench_command.h"
 #include "calib_command.h"
 #include "config_command.h"
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
   monotag::cli::AddExportCommand(&app);
   monotag::cli::AddReplayCommand(&app);
   monotag::cli::AddReportCommand(&app);
+  monotag::cli::AddBatchCommand(&app);
   // CLI11 says only "a subcommand is required" for a misspelt one: name it.
   int first = 1;  // the first argument after the global options
   while (first < argc && argv[first][0] == '-')

@@ -1,5 +1,7 @@
 #include "report_command.h"
 
+#include "shell.h"
+
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
@@ -26,13 +28,6 @@ struct ReportArgs {
   bool force = false;
 };
 
-// Single quotes for the shell, with embedded quotes closed and escaped.
-std::string Quote(const std::string& text) {
-  std::string quoted = "'";
-  for (const char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return quoted + "'";
-}
-
 std::string ReportScript() {
   if (const char* path = std::getenv("MONOTAG_REPORT_SCRIPT")) return path;
   return MONOTAG_REPORT_SCRIPT;
@@ -54,15 +49,15 @@ void RunReport(const ReportArgs& args) {
   const std::string script = ReportScript();
   if (!fs::is_regular_file(script)) throw RunError("the report script '" + script + "' is missing (MONOTAG_REPORT_SCRIPT)");
   StagedDirectory out(args.out, args.force, {args.run, reference});
-  std::string command = "/usr/bin/python3 " + Quote(script) + " --run " + Quote(args.run) + " --out-dir " + Quote(out.path());
+  std::string command = "/usr/bin/python3 " + ShellQuote(script) + " --run " + ShellQuote(args.run) + " --out-dir " + ShellQuote(out.path());
   if (!reference.empty()) {
     const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(args.run), ReadTrajectory(reference), {});
     const std::string evaluation = out.path() + "/eval.json";
     WriteFileAtomically(evaluation, eval::ReportToJson(report).dump(2) + "\n");
-    command += " --ref " + Quote(reference) + " --eval " + Quote(evaluation);
+    command += " --ref " + ShellQuote(reference) + " --eval " + ShellQuote(evaluation);
   }
   const std::string log = out.path() + "/.plot.log";
-  const int status = std::system((command + " > " + Quote(log) + " 2>&1").c_str());
+  const int status = std::system((command + " > " + ShellQuote(log) + " 2>&1").c_str());
   const std::string printed = fs::exists(log) ? ReadTextFile(log) : "";
   fs::remove(log);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
