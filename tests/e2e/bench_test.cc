@@ -58,6 +58,10 @@ TEST(Bench, ASuiteScoresItsEntriesAndHoldsThemToTheBaseline) {
   EXPECT_TRUE(report["regressions"].empty());
   EXPECT_NE(ReadTextFile((dir / "out" / "report.md").string()).find("| scenario | full |"), std::string::npos);
 
+  // A deliberately worse configuration (a tenth of the ORB features) regresses, named.
+  EXPECT_EQ(MonotagOutput(bench + " --force --set tracker.orb_features=150", &printed), 1);
+  EXPECT_NE(printed.find("entry scenario: se3_ate_mm"), std::string::npos) << printed;
+
   nlohmann::json stricter = e2e::ReadJson(dir / "baseline.json");
   stricter["entries"]["odometry"]["se3_ate_mm"] = ate / 10;
   WriteFileAtomically((dir / "baseline.json").string(), stricter.dump(2));
