@@ -63,4 +63,15 @@ void PrepareOutputDirectory(const std::string& path, bool force) {
   if (ec) throw IoError("cannot create folder '" + path + "': " + ec.message());
 }
 
+bool PathIsWithin(const std::string& inner, const std::string& outer) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path i = fs::weakly_canonical(fs::absolute(inner, ec), ec);
+  const fs::path o = fs::weakly_canonical(fs::absolute(outer, ec), ec);
+  auto a = i.begin();
+  for (auto b = o.begin(); b != o.end(); ++b, ++a)
+    if (a == i.end() || *a != *b) return false;
+  return true;
+}
+
 }  // namespace monotag

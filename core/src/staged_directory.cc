@@ -26,21 +26,12 @@ fs::path OutputFolder(const std::string& given) {
   return path;
 }
 
-bool IsWithin(const fs::path& inner, const fs::path& outer) {
-  auto i = inner.begin(), o = outer.begin();
-  for (; o != outer.end(); ++o, ++i)
-    if (i == inner.end() || *i != *o) return false;
-  return true;
-}
-
 void RefuseInputs(const fs::path& out, const std::vector<std::string>& inputs) {
-  std::error_code ec;
-  const fs::path out_real = fs::weakly_canonical(fs::absolute(out, ec), ec);
   for (const std::string& input : inputs) {
     if (input.empty()) continue;
-    const fs::path in_real = fs::weakly_canonical(fs::absolute(input, ec), ec);
-    if (IsWithin(in_real, out_real) || IsWithin(out_real, in_real))
-      throw IoError("output '" + out.string() + "' " + (in_real == out_real ? "is" : IsWithin(in_real, out_real) ? "contains" : "is inside") +
+    const bool contains = PathIsWithin(input, out.string()), inside = PathIsWithin(out.string(), input);
+    if (contains || inside)
+      throw IoError("output '" + out.string() + "' " + (contains && inside ? "is" : contains ? "contains" : "is inside") +
                     " the input '" + input + "': choose an output folder apart from what the run reads");
   }
 }

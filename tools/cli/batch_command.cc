@@ -173,11 +173,9 @@ void RunBatch(const BatchArgs& args) {
   if (fs::exists(dir) && !fs::is_directory(dir)) throw IoError("--out '" + args.out + "' is not a folder");
   if (fs::exists(dir) && !fs::is_empty(dir) && !fs::exists(dir / "jobs.txt"))
     throw IoError("--out '" + args.out + "' holds files that are not a batch's: choose another folder");
-  for (const BatchRecording& r : recordings) {
-    const fs::path input = fs::weakly_canonical(fs::absolute(r.input));
-    if (dir == input || std::mismatch(input.begin(), input.end(), dir.begin(), dir.end()).first == input.end())
+  for (const BatchRecording& r : recordings)
+    if (PathIsWithin(dir.string(), r.input))
       throw IoError("--out '" + args.out + "' is or lies inside the input '" + r.input + "'");
-  }
   fs::create_directories(dir / "runs");
   fs::create_directories(dir / "logs");
   if (args.force)

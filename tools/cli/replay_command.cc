@@ -12,6 +12,7 @@
 #include "monotag/core/file_io.h"
 #include "monotag/core/json_geometry.h"
 #include "monotag/core/logging.h"
+#include "monotag/export/run_records.h"
 #include "monotag/core/output_guard.h"
 #include "monotag/frontend/calibration_io.h"
 #include "monotag/frontend/recording.h"
@@ -96,8 +97,7 @@ double FrameRate(const std::map<int64_t, nlohmann::json>& records) {
 void RunReplay(const ReplayArgs& args) {
   RefuseToOverwrite(args.video, args.force);
   const fs::path run(args.run);
-  if (!fs::is_regular_file(run / "frames.jsonl") || !fs::is_regular_file(run / "summary.json"))
-    throw IoError("'" + args.run + "' is not the output of a finished run (no frames.jsonl and summary.json)");
+  RequireFinishedRun(args.run);
   const nlohmann::json summary = ReadJsonFile(run / "summary.json");
   const std::string input = !args.input.empty() ? args.input : summary.value("input", "");
   if (!fs::exists(run / "camera.yaml"))

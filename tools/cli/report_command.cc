@@ -13,6 +13,7 @@
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/logging.h"
+#include "monotag/export/run_records.h"
 #include "monotag/core/staged_directory.h"
 #include "monotag/core/trajectory.h"
 #include "monotag/eval/evaluate.h"
@@ -35,8 +36,7 @@ std::string ReportScript() {
 
 void RunReport(const ReportArgs& args) {
   const fs::path run(args.run);
-  if (!fs::is_regular_file(run / "frames.jsonl") || !fs::is_regular_file(run / "summary.json"))
-    throw IoError("'" + args.run + "' is not the output of a finished run (no frames.jsonl and summary.json)");
+  RequireFinishedRun(args.run);
   std::string reference = args.reference;
   if (reference.empty()) {
     // A recording folder's own ground truth, when it has one.

@@ -22,13 +22,18 @@ std::optional<Rigid3d> OptionalPose(const nlohmann::json& j, const std::string& 
 
 }  // namespace
 
+void RequireFinishedRun(const std::string& folder) {
+  const std::filesystem::path run(folder);
+  if (!std::filesystem::is_regular_file(run / "frames.jsonl") || !std::filesystem::is_regular_file(run / "summary.json"))
+    throw IoError("'" + folder + "' is not the output of a finished run (no frames.jsonl and summary.json)");
+}
+
 RunRecords ReadRunRecords(const std::string& folder) {
   namespace fs = std::filesystem;
   RunRecords run;
   run.folder = folder;
+  RequireFinishedRun(folder);
   const fs::path frames = fs::path(folder) / "frames.jsonl", summary_path = fs::path(folder) / "summary.json";
-  if (!fs::is_regular_file(frames) || !fs::is_regular_file(summary_path))
-    throw IoError("'" + folder + "' is not the output of a finished run (no frames.jsonl and summary.json)");
   try {
     const nlohmann::json summary = nlohmann::json::parse(ReadTextFile(summary_path.string()));
     run.input = summary.value("input", "");

@@ -60,24 +60,15 @@ nlohmann::json TimingsJson(const SlamTimings& t, const StageTimings& stages, int
 // inputs (the Atlas read by --atlas-in may be extended in place with --force), never inside
 // the output folder (which a later --force run replaces).
 void CheckAtlasOutPath(const RunArgs& args, const std::vector<std::string>& inputs) {
-  namespace fs = std::filesystem;
   if (args.atlas_out.empty()) return;
   RefuseToOverwrite(args.atlas_out, args.force);
-  std::error_code ec;
-  const auto real = [&](const std::string& p) { return fs::weakly_canonical(fs::absolute(p, ec), ec); };
-  const auto within = [](const fs::path& inner, const fs::path& outer) {
-    auto i = inner.begin();
-    for (auto o = outer.begin(); o != outer.end(); ++o, ++i)
-      if (i == inner.end() || *i != *o) return false;
-    return true;
-  };
-  const fs::path out = real(args.atlas_out);
-  if (fs::is_directory(out)) throw IoError("--atlas-out '" + args.atlas_out + "' is a folder: give a file name");
+  if (std::filesystem::is_directory(args.atlas_out))
+    throw IoError("--atlas-out '" + args.atlas_out + "' is a folder: give a file name");
   for (const std::string& input : inputs)
-    if (!input.empty() && input != args.atlas_in && within(out, real(input)))
+    if (!input.empty() && input != args.atlas_in && PathIsWithin(args.atlas_out, input))
       throw IoError("--atlas-out '" + args.atlas_out + "' is or lies inside the input '" + input +
                     "': save the Atlas apart from what the run reads");
-  if (within(out, real(args.out)))
+  if (PathIsWithin(args.atlas_out, args.out))
     throw IoError("--atlas-out '" + args.atlas_out + "' lies inside the output folder '" + args.out +
                   "': save it apart (the folder is replaced as a whole)");
 }

@@ -35,6 +35,9 @@ struct RunRecords {
   std::vector<std::string> wrist_names;  // sorted
 };
 
+// Throws IoError when `folder` is not a finished run's output (frames.jsonl, summary.json).
+void RequireFinishedRun(const std::string& folder);
+
 // Throws IoError naming the file and line when the folder is not a finished run's output.
 RunRecords ReadRunRecords(const std::string& folder);
 
