@@ -102,11 +102,20 @@ std::vector<int> LevelQuotas(const OrbOptions& o) {
   return quota;
 }
 
-// Each level from the previous one, until a level is too small for a cell inside the border.
-std::vector<cv::Mat> BuildPyramid(const Image& gray, const OrbOptions& o) {
+// Each level from the previous one, until a level is too small for a cell inside the border;
+// with skipped levels the first is an area-averaged reduction of the image.
+std::vector<cv::Mat> BuildPyramid(const Image& gray, const OrbOptions& o, int first_level) {
   std::vector<cv::Mat> pyramid = {MatView(gray)};
+  if (first_level > 0) {
+    const double scale = std::pow(o.scale_factor, first_level);
+    cv::Mat reduced;
+    cv::resize(pyramid[0], reduced,
+               cv::Size(static_cast<int>(std::lround(gray.width / scale)), static_cast<int>(std::lround(gray.height / scale))),
+               0, 0, cv::INTER_AREA);
+    pyramid[0] = reduced;
+  }
   for (int level = 1; level < o.num_levels; ++level) {
-    const double scale = std::pow(o.scale_factor, level);
+    const double scale = std::pow(o.scale_factor, first_level + level);
     const cv::Size size(static_cast<int>(std::lround(gray.width / scale)), static_cast<int>(std::lround(gray.height / scale)));
     if (size.width <= 2 * o.edge_threshold + o.cell_px || size.height <= 2 * o.edge_threshold + o.cell_px) break;
     cv::Mat smaller;
@@ -118,9 +127,17 @@ std::vector<cv::Mat> BuildPyramid(const Image& gray, const OrbOptions& o) {
 
 }  // namespace
 
+int OrbOptions::FirstLevelFor(int width) const {
+  if (first_level >= 0) return first_level;
+  int level = 0;
+  while (width / std::pow(scale_factor, level) > kWidestFirstLevel + 0.5) ++level;
+  return level;
+}
+
 void OrbOptions::Validate() const {
   if (num_features < 1) throw ConfigError("orb.num_features must be >= 1");
   if (num_levels < 1 || num_levels > 16) throw ConfigError("orb.num_levels must be in [1, 16]");
+  if (first_level < -1 || first_level > 8) throw ConfigError("orb.first_level must be in [-1, 8]");
   if (!(scale_factor > 1.0 && scale_factor < 2.0)) throw ConfigError("orb.scale_factor must be in (1, 2)");
   if (fast_min_threshold < 1 || fast_threshold < fast_min_threshold)
     throw ConfigError("orb: need 1 <= fast_min_threshold <= fast_threshold");
@@ -176,11 +193,12 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
   const std::vector<int> quota = LevelQuotas(o);
   // The pyramid first, then the levels in parallel: each writes only its own slot, joined
   // in level order, so the output is the same for any thread count.
-  const std::vector<cv::Mat> pyramid = BuildPyramid(gray, o);
+  const int first_level = o.FirstLevelFor(gray.width);
+  const std::vector<cv::Mat> pyramid = BuildPyramid(gray, o, first_level);
   std::vector<OrbFeatures> per_level(pyramid.size());
   auto extract_level = [&](int level) {
     const cv::Mat& level_image = pyramid[level];
-    const double scale = std::pow(o.scale_factor, level);
+    const double scale = std::pow(o.scale_factor, first_level + level);
     OrbFeatures& out = per_level[level];
     // FAST once per level at the normal threshold; cells left without a corner are searched
     // again at the low threshold (most cells of a textured image need no second pass).
@@ -244,7 +262,7 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
       const int cx = static_cast<int>(std::lround(c.x)), cy = static_cast<int>(std::lround(c.y));
       OrbKeypoint keypoint;
       keypoint.angle_rad = IntensityCentroidAngle(level_image, cx, cy, o.patch_radius, disc_half_width_);
-      keypoint.octave = level;
+      keypoint.octave = first_level + level;
       keypoint.response = c.response;
       keypoint.scale = static_cast<float>(scale);
       // Level pixel centres map to level-0 pixel centres through the pyramid's scaling.

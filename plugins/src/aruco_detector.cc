@@ -18,8 +18,9 @@ struct ArucoOptions {
   // none | subpix | contour | apriltag (OpenCV's modes) | edge_fit (none + our edge-line fit)
   std::string corner_refinement = "edge_fit";
   // default: OpenCV's detector; aruco3: OpenCV's ArUco3 mode; fast: our reduced-image
-  // quad search with full-resolution decoding (fast_square_detection.h)
-  std::string mode = "default";
+  // quad search with full-resolution decoding (fast_square_detection.h); auto: fast for
+  // images wider than fast_segmentation_width (with edge_fit or no refinement), else default
+  std::string mode = "auto";
   double perspective_remove_pixel_per_cell = 8;  // 4 by default in OpenCV: misses 20-45 px markers
   double perspective_remove_ignored_margin_per_cell = 0.25;
   int adaptive_thresh_win_size_min = 3;
@@ -45,8 +46,8 @@ struct ArucoOptions {
     if (std::find(std::begin(kModes), std::end(kModes), o.corner_refinement) == std::end(kModes))
       throw ConfigError("aruco.corner_refinement: '" + o.corner_refinement +
                         "' is not one of none, subpix, contour, apriltag, edge_fit");
-    if (o.mode != "default" && o.mode != "aruco3" && o.mode != "fast")
-      throw ConfigError("aruco.mode: '" + o.mode + "' is not one of default, aruco3, fast");
+    if (o.mode != "auto" && o.mode != "default" && o.mode != "aruco3" && o.mode != "fast")
+      throw ConfigError("aruco.mode: '" + o.mode + "' is not one of auto, default, aruco3, fast");
     if (o.mode == "fast" && o.corner_refinement != "edge_fit" && o.corner_refinement != "none")
       throw ConfigError("aruco.corner_refinement: mode fast refines by edge_fit or not at all (none), not by '" +
                         o.corner_refinement + "'");
@@ -64,7 +65,8 @@ void DeclareFields(V& v, ArucoOptions& o) {
   v.Field("dictionary", o.dictionary, AnyValue(), "", "OpenCV dictionary name (set from markers.json unless given)");
   v.Field("corner_refinement", o.corner_refinement, AnyValue(), "",
           "edge_fit (edge-line fit), none, subpix, contour or apriltag");
-  v.Field("mode", o.mode, AnyValue(), "", "default, aruco3 (OpenCV's ArUco3) or fast (quads on a reduced image)");
+  v.Field("mode", o.mode, AnyValue(), "",
+          "auto (fast above fast_segmentation_width), default, aruco3 (OpenCV's ArUco3) or fast (quads on a reduced image)");
   v.Field("perspective_remove_pixel_per_cell", o.perspective_remove_pixel_per_cell, AtLeast(1), "px",
           "pixels per cell when decoding (OpenCV's 4 misses 20-45 px markers)");
   v.Field("perspective_remove_ignored_margin_per_cell", o.perspective_remove_ignored_margin_per_cell, Between(0, 0.5), "",
@@ -122,7 +124,10 @@ class ArucoDetector : public MarkerDetector {
 
   std::vector<MarkerDetection> Detect(const Image& gray) override {
     MONOTAG_CHECK(gray.channels == 1, "aruco plugin needs a gray image");
-    if (options_.mode == "fast") {
+    const bool fast = options_.mode == "fast" ||
+                      (options_.mode == "auto" && gray.width > options_.fast_segmentation_width &&
+                       (options_.corner_refinement == "edge_fit" || options_.corner_refinement == "none"));
+    if (fast) {
       std::vector<MarkerDetection> detections = DetectSquaresFast(gray, *dictionary_, fast_, &fast_workspace_);
       SortDetections(&detections);
       return detections;

@@ -1,9 +1,10 @@
 #pragma once
 // The one frame loop of `monotag run`, for every mode: frames of the range in input order,
 // each prepared by the front end (reading, marker detection and admission, and in the SLAM
-// modes ORB extraction) and then consumed. With two or more threads the front end runs up
-// to kFramesAhead frames ahead of the consumer on its own thread (joined in frame order,
-// so the output is the same bytes for any thread count). The first frame is prepared
+// modes ORB extraction) and then consumed. With two or more threads decoding and the front
+// end run ahead of the consumer on threads of their own (kFramesDecodedAhead and
+// kFramesAhead frames; joined in frame order, so the output is the same bytes for any
+// thread count). The first frame is prepared
 // inline: it may create what the later ones need (the camera at the image's size).
 
 #include <functional>
@@ -22,6 +23,9 @@ namespace monotag {
 // queue of 4 stalled the front end then and left the tracker waiting afterwards (desk_loop
 // orb 5.9 -> 5.5 s with 16; 64 gave no more).
 constexpr int kFramesAhead = 16;
+// Decoded images waiting for the front end: a few are enough to keep it fed (each is the
+// whole image, 2 MB at 1600x1296).
+constexpr int kFramesDecodedAhead = 3;
 
 // Returns the seconds the consumer waited for the front end.
 template <typename Item>
@@ -29,19 +33,37 @@ double ForEachFrame(FrameSource* frames, FrameRange range, int threads, const st
                     const std::function<Item(RecordingFrame*)>& prepare,
                     const std::function<void(Item*)>& consume) {
   const int64_t count = frames->frame_count();
-  const auto next = [&]() -> std::optional<Item> {
+  const auto read = [&]() -> std::optional<RecordingFrame> {
     RecordingFrame frame;
     do {
       if (!frames->Next(&frame)) return std::nullopt;
     } while (frame.index < range.first);
     if (range.end >= 0 && frame.index >= range.end) return std::nullopt;
-    return prepare(&frame);
+    return frame;
+  };
+  const auto next = [&]() -> std::optional<Item> {
+    std::optional<RecordingFrame> frame = read();
+    if (!frame) return std::nullopt;
+    return prepare(&*frame);
   };
   Progress progress(label);
   double waiting_s = 0.0;
   std::optional<Item> current = next();
+  // Two stages ahead of the consumer, each on its own thread and in order: decoding the
+  // next frames (a large PNG or video frame takes as long as its markers and ORB), and
+  // preparing them.
+  std::optional<PrefetchQueue<RecordingFrame>> decoded;
   std::optional<PrefetchQueue<Item>> ahead;
-  if (current && threads >= 2) ahead.emplace(next, kFramesAhead);
+  if (current && threads >= 2) {
+    decoded.emplace(read, kFramesDecodedAhead);
+    ahead.emplace(
+        [&]() -> std::optional<Item> {
+          std::optional<RecordingFrame> frame = decoded->Next();
+          if (!frame) return std::nullopt;
+          return prepare(&*frame);
+        },
+        kFramesAhead);
+  }
   int64_t done = range.first;
   while (current) {
     consume(&*current);
@@ -50,7 +72,8 @@ double ForEachFrame(FrameSource* frames, FrameRange range, int threads, const st
     current = ahead ? ahead->Next() : next();
     if (ahead) waiting_s += wait.Seconds();
   }
-  ahead.reset();
+  ahead.reset();  // the preparing stage reads the decoding one: it stops first
+  decoded.reset();
   progress.Finish();
   return waiting_s;
 }

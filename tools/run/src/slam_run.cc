@@ -73,6 +73,9 @@ void CheckAtlasOutPath(const RunArgs& args, const std::vector<std::string>& inpu
                   "': save it apart (the folder is replaced as a whole)");
 }
 
+// The octaves a keypoint of this camera can have: skipped levels and the pyramid's.
+int OrbOctaves(const OrbOptions& orb, int width) { return orb.FirstLevelFor(width) + orb.num_levels; }
+
 nlohmann::json AtlasJson(const Atlas& atlas, int first_map) {
   int64_t keyframes = 0, points = 0, anchors = 0, maps = 0;
   for (size_t m = first_map; m < atlas.maps().size(); ++m) {
@@ -105,8 +108,8 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
     loaded.emplace(ReadAtlasFile(args.atlas_in));
     const Camera& saved = *loaded->provenance.camera;
     if (saved.width() == recording.camera->width() && saved.height() == recording.camera->height())
-      CheckAtlasMatchesRun(*loaded, args.atlas_in, *recording.camera, dictionary, config.tracker.orb.num_levels,
-                           config.tracker.orb.scale_factor);
+      CheckAtlasMatchesRun(*loaded, args.atlas_in, *recording.camera, dictionary,
+                           OrbOctaves(config.tracker.orb, recording.camera->width()), config.tracker.orb.scale_factor);
     atlas_summary["loaded"] = AtlasJson(loaded->atlas, 0);
     atlas_summary["loaded"].update({{"path", args.atlas_in},
                                     {"bytes", loaded->file_bytes},
@@ -136,7 +139,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
     if (!camera) {
       camera = recording.camera->ForImageSize(frame->image.width, frame->image.height, args.calib_scale);
       if (loaded) {
-        CheckAtlasMatchesRun(*loaded, args.atlas_in, *camera, dictionary, options.orb.num_levels,
+        CheckAtlasMatchesRun(*loaded, args.atlas_in, *camera, dictionary, OrbOctaves(options.orb, camera->width()),
                              options.orb.scale_factor);
         const std::string description = std::to_string(atlas_summary["loaded"]["maps"].get<int>()) + " map(s), " +
                                         std::to_string(atlas_summary["loaded"]["keyframes"].get<int64_t>()) +
@@ -192,8 +195,8 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
   summary["timings_s"] = TimingsJson(timings, tracker->timings(), config.threads);
   if (!args.atlas_out.empty()) {
     const Stopwatch save_watch;
-    AtlasProvenance provenance{*camera, dictionary, options.orb.num_levels, options.orb.scale_factor, args.input,
-                               Version()};
+    AtlasProvenance provenance{*camera, dictionary, OrbOctaves(options.orb, camera->width()), options.orb.scale_factor,
+                               args.input, Version()};
     const std::string bytes = EncodeAtlas(tracker->atlas(), provenance);
     WriteFileAtomically(args.atlas_out, bytes);
     atlas_summary["saved"] = AtlasJson(tracker->atlas(), 0);

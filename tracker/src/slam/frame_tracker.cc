@@ -31,9 +31,10 @@ std::vector<OrbKeypoint> ToOrbKeypoints(const std::vector<KeyPointObservation>& 
   return out;
 }
 
-int PredictedOctave(int reference_octave, double reference_distance, double distance, double scale_factor) {
+int PredictedOctave(int reference_octave, double reference_distance, double distance, double scale_factor,
+                    int min_octave) {
   const double shift = std::log(reference_distance / distance) / std::log(scale_factor);
-  return std::max(0, reference_octave + static_cast<int>(std::lround(shift)));
+  return std::max(min_octave, reference_octave + static_cast<int>(std::lround(shift)));
 }
 
 FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::vector<MapPointId>& candidates,
@@ -68,7 +69,7 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
       const double reference_distance = (point.position_world - reference.centre).norm();
       const double distance = (point.position_world - predicted_centre).norm();
       octave = PredictedOctave(reference.keyframe->keypoints[point.observations.at(point.reference)].octave,
-                               reference_distance, distance, options.scale_factor);
+                               reference_distance, distance, options.scale_factor, options.min_octave);
     }
     projected.push_back({*pixel, octave, point.descriptor});
     projected_ids.push_back(id);

@@ -26,8 +26,10 @@ struct FrameTrackingResult {
 };
 
 // The octave at which a point seen at `reference_octave` from `reference_distance` should
-// be found from `distance` (one octave per factor `scale_factor`, never below 0).
-int PredictedOctave(int reference_octave, double reference_distance, double distance, double scale_factor);
+// be found from `distance` (one octave per factor `scale_factor`, never below the
+// extractor's first level `min_octave`).
+int PredictedOctave(int reference_octave, double reference_distance, double distance, double scale_factor,
+                    int min_octave);
 
 // A frame's features as the keypoints of a keyframe.
 std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& features);

@@ -9,7 +9,11 @@
 namespace monotag {
 
 MonocularTracker::MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options)
-    : camera_(camera), options_(options), extractor_(options.orb) {}
+    : camera_(camera), options_(options), extractor_(options.orb) {
+  // A wide image's keypoints start at a higher octave: predictions never go below it.
+  options_.tracking.min_octave = options_.orb.FirstLevelFor(camera_.width());
+  options_.point_fusion.min_octave = options_.tracking.min_octave;
+}
 
 MonocularTracker::MonocularTracker(const Camera& camera, const MonocularTrackerOptions& options, Atlas loaded,
                                    std::string description)

@@ -86,7 +86,7 @@ PointFusionResult FuseNewPoints(const Camera& camera, Map* map, KeyFrameId keyfr
         const double reference_distance =
             (point.position_world - reference.camera_from_world.Inverse().translation).norm();
         octave = PredictedOctave(reference.keypoints[ref->second].octave, reference_distance, in_camera.norm(),
-                                 options.scale_factor);
+                                 options.scale_factor, options.min_octave);
       }
       projected.push_back({*pixel, octave, point.descriptor});
       ids.push_back(id);

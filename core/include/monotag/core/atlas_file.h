@@ -23,7 +23,7 @@ inline constexpr uint32_t kAtlasFileVersion = 1;
 struct AtlasProvenance {
   std::optional<Camera> camera;
   std::string marker_dictionary;  // empty: made without markers (mode orb)
-  int orb_levels = 0;
+  int orb_levels = 0;  // octaves from full resolution: skipped first levels and the pyramid's
   double orb_scale_factor = 0.0;
   std::string made_from;        // the input of the run that wrote it
   std::string monotag_version;  // of the writer

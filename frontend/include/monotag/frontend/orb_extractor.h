@@ -22,6 +22,11 @@ struct OrbOptions {
   int num_features = 2000;
   int num_levels = 8;
   double scale_factor = 1.2;
+  // Pyramid levels left out at the bottom (octaves 0 .. first_level-1): a wide image is
+  // searched from a reduced copy on, as a 640-960 px image is, and its keypoints keep the
+  // octave, and so the pixel sigma, of where they were found. -1: by resolution
+  // (FirstLevelFor).
+  int first_level = -1;
   int fast_threshold = 20;
   int fast_min_threshold = 7;
   int cell_px = 30;        // FAST grid cell size at each level
@@ -30,6 +35,10 @@ struct OrbOptions {
   int num_threads = 2;      // pyramid levels processed in parallel; same output for any count
 
   void Validate() const;  // throws ConfigError
+  // The first level for images `width` px wide: first_level when given, else the fewest
+  // levels that bring the width to kWidestFirstLevel px or less (0 up to that width).
+  int FirstLevelFor(int width) const;
+  static constexpr int kWidestFirstLevel = 960;
 };
 
 struct OrbKeypoint {

@@ -24,6 +24,7 @@ struct TwoViewOptions {
 struct FrameTrackingOptions {
   double search_radius_px = 15.0;  // at octave 0, around the predicted projection
   double scale_factor = 1.2;
+  int min_octave = 0;  // the extractor's first pyramid level for this camera (set by the tracker)
   int min_inliers = 30;
   int rounds = 4;
   double chi2_threshold = 5.991;
@@ -69,6 +70,7 @@ struct PointFusionOptions {
   int max_distance = 50;          // of 256 bits
   int octave_tolerance = 1;
   double scale_factor = 1.2;
+  int min_octave = 0;  // the extractor's first pyramid level for this camera (set by the tracker)
 };
 
 struct AnchorMergeOptions {
@@ -313,6 +315,8 @@ struct MonocularTrackerOptions {
 template <typename V>
 void DeclareFields(V& v, MonocularTrackerOptions& o) {
   v.Field("orb_features", o.orb.num_features, AtLeast(100), "features", "ORB features extracted per frame");
+  v.Field("orb_first_level", o.orb.first_level, Between(-1, 8), "levels",
+          "ORB pyramid levels skipped at full resolution; -1: as many as bring the width to 960 px");
   v.Field("keyframe_interval", o.keyframe_interval, AtLeast(1), "frames", "a keyframe at least this often");
   v.Field("keyframe_inlier_ratio", o.keyframe_inlier_ratio, AboveUpTo(0, 1), "",
           "a keyframe when tracking falls below this share of the reference keyframe's");
