@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -10,8 +11,9 @@ namespace monotag {
 namespace {
 namespace fs = std::filesystem;
 
+// One folder per process: ctest runs these tests side by side, and they write the same names.
 fs::path Dir() {
-  const fs::path dir = fs::temp_directory_path() / "monotag_marker_config";
+  const fs::path dir = fs::temp_directory_path() / ("monotag_marker_config_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir;
 }

@@ -27,11 +27,14 @@ constexpr int kFramesAhead = 16;
 // whole image, 2 MB at 1600x1296).
 constexpr int kFramesDecodedAhead = 3;
 
-// Returns the seconds the consumer waited for the front end.
+// Returns the seconds the consumer waited for the front end. `extract`, when given, is a
+// second front-end stage on a thread of its own (in the SLAM modes ORB extraction, which
+// reads nothing `prepare` keeps): prepare, extract and consume then overlap.
 template <typename Item>
 double ForEachFrame(FrameSource* frames, FrameRange range, int threads, const std::string& label,
                     const std::function<Item(RecordingFrame*)>& prepare,
-                    const std::function<void(Item*)>& consume) {
+                    const std::function<void(Item*)>& consume,
+                    const std::function<void(Item*)>& extract = nullptr) {
   const int64_t count = frames->frame_count();
   const auto read = [&]() -> std::optional<RecordingFrame> {
     RecordingFrame frame;
@@ -44,7 +47,9 @@ double ForEachFrame(FrameSource* frames, FrameRange range, int threads, const st
   const auto next = [&]() -> std::optional<Item> {
     std::optional<RecordingFrame> frame = read();
     if (!frame) return std::nullopt;
-    return prepare(&*frame);
+    Item item = prepare(&*frame);
+    if (extract) extract(&item);
+    return item;
   };
   Progress progress(label);
   double waiting_s = 0.0;
@@ -53,16 +58,26 @@ double ForEachFrame(FrameSource* frames, FrameRange range, int threads, const st
   // next frames (a large PNG or video frame takes as long as its markers and ORB), and
   // preparing them.
   std::optional<PrefetchQueue<RecordingFrame>> decoded;
-  std::optional<PrefetchQueue<Item>> ahead;
+  std::optional<PrefetchQueue<Item>> prepared, ahead;
   if (current && threads >= 2) {
     decoded.emplace(read, kFramesDecodedAhead);
-    ahead.emplace(
-        [&]() -> std::optional<Item> {
-          std::optional<RecordingFrame> frame = decoded->Next();
-          if (!frame) return std::nullopt;
-          return prepare(&*frame);
-        },
-        kFramesAhead);
+    const auto prepare_next = [&]() -> std::optional<Item> {
+      std::optional<RecordingFrame> frame = decoded->Next();
+      if (!frame) return std::nullopt;
+      return prepare(&*frame);
+    };
+    if (extract) {
+      prepared.emplace(prepare_next, kFramesDecodedAhead);
+      ahead.emplace(
+          [&]() -> std::optional<Item> {
+            std::optional<Item> item = prepared->Next();
+            if (item) extract(&*item);
+            return item;
+          },
+          kFramesAhead);
+    } else {
+      ahead.emplace(prepare_next, kFramesAhead);
+    }
   }
   int64_t done = range.first;
   while (current) {
@@ -72,7 +87,8 @@ double ForEachFrame(FrameSource* frames, FrameRange range, int threads, const st
     current = ahead ? ahead->Next() : next();
     if (ahead) waiting_s += wait.Seconds();
   }
-  ahead.reset();  // the preparing stage reads the decoding one: it stops first
+  ahead.reset();  // each stage reads the one before: the last stops first
+  prepared.reset();
   decoded.reset();
   progress.Finish();
   return waiting_s;

@@ -29,6 +29,11 @@ struct FrontEndFrame {
   std::vector<WristMeasurement> wrists;
   PreparedFrame prepared;
   double reading_and_markers_s = 0.0;
+  // Between the marker stage and ORB extraction (then released): the image and what the
+  // markers give the extractor.
+  Image image;
+  FrameMarkerInput marker_input;
+  bool has_markers = false;
 };
 
 struct SlamTimings {
@@ -153,16 +158,22 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
     FrontEndFrame f;
     f.frame = frame->index;
     f.timestamp_ns = frame->timestamp_ns;
-    FrameMarkerInput input;
     if (front_end) {
       FrameMarkerResult seen = front_end->Process(*frame, *camera);
-      input = MakeFrameMarkerInput(seen.static_markers, std::move(seen.quads), config.tracker.metric);
+      f.marker_input = MakeFrameMarkerInput(seen.static_markers, std::move(seen.quads), config.tracker.metric);
       f.markers = std::move(seen.records);
       f.wrists = std::move(seen.wrists);
+      f.has_markers = true;
     }
     f.reading_and_markers_s = watch.Seconds();
-    f.prepared = tracker->PrepareFrame(frame->index, frame->timestamp_ns, frame->image, front_end ? &input : nullptr);
-    return f;  // the image stays behind: queued frames keep features only
+    f.image = std::move(frame->image);
+    return f;
+  };
+  // ORB extraction, on its own thread: PrepareFrame reads nothing the tracker changes.
+  const auto extract = [&](FrontEndFrame* f) {
+    f->prepared = tracker->PrepareFrame(f->frame, f->timestamp_ns, f->image, f->has_markers ? &f->marker_input : nullptr);
+    f->image = Image();  // queued frames keep features only
+    f->marker_input = FrameMarkerInput();
   };
   const auto consume = [&](FrontEndFrame* f) {
     timings.reading_and_markers_s += f->reading_and_markers_s;
@@ -171,7 +182,7 @@ void RunSlamMode(const RunArgs& args, RunConfig config, Recording recording) {
     tracker->ProcessPrepared(std::move(f->prepared));
   };
   timings.waiting_for_front_end_s = ForEachFrame<FrontEndFrame>(recording.frames.get(), FrameRangeOf(args.frames),
-                                                                config.threads, config.mode, prepare, consume);
+                                                                config.threads, config.mode, prepare, consume, extract);
   if (!tracker)
     throw IoError("recording '" + args.input + "' has no frames" + (args.frames.empty() ? "" : " in " + args.frames));
   if (front_end) front_end->WarnIfNoDeclaredMarkerWasSeen();

@@ -70,6 +70,7 @@ KeyFrameId MonocularTracker::MakeKeyFrame(Map* map, const PreparedFrame& frame, 
   kf.frame = FrameId(frame.frame);
   kf.timestamp_ns = frame.timestamp_ns;
   kf.camera_from_world = camera_from_world;
+  last_keyframe_ns_ = frame.timestamp_ns;
   const OrbFeatures& f = frame.features;
   kf.keypoints = ToKeyPointObservations(f);
   const KeyFrameId id = map->AddKeyFrame(std::move(kf));
@@ -279,10 +280,13 @@ void MonocularTracker::Track(const PreparedFrame& current, TrackedFrame* record)
                                 .norm();
     need_keyframe = distance > 0 && baseline >= options_.metric.seeded_keyframe_baseline_ratio * distance;
   } else {
-    need_keyframe = frames_since_keyframe_ >= options_.keyframe_interval ||
+    // The schedule counts frames and time: at a high frame rate frames come too close.
+    const double since_s = NsToSeconds(current.timestamp_ns - last_keyframe_ns_);
+    need_keyframe = (frames_since_keyframe_ >= options_.keyframe_interval && since_s >= options_.keyframe_min_interval_s) ||
                     tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_ ||
                     (tracked.inliers < options_.keyframe_min_inliers &&
-                     frames_since_keyframe_ >= options_.weak_keyframe_interval);
+                     frames_since_keyframe_ >= options_.weak_keyframe_interval &&
+                     since_s >= options_.weak_keyframe_min_interval_s);
   }
   bool triangulate = true;
   if (need_keyframe && seeded && static_cast<int>(map.map_points().size()) < options_.metric.min_map_points_for_orb) {

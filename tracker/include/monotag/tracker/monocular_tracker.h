@@ -215,6 +215,7 @@ class MonocularTracker {
   KeyFrameId reference_keyframe_;
   int reference_tracked_ = 0;
   int frames_since_keyframe_ = 0;
+  TimestampNs last_keyframe_ns_ = 0;  // of the last keyframe this run made
   int lost_frames_ = 0;
   std::string last_metricisation_reason_;  // logged once per change
   std::optional<TimestampNs> anchor_evidence_since_;  // continuous strong anchors, arbitrary map

@@ -276,7 +276,10 @@ struct MonocularTrackerOptions {
   LocalBundleOptions local_bundle;
   int min_initialization_matches = 100;
   int max_initialization_gap = 40;  // frames between the initialisation reference and now
-  int keyframe_interval = 8;        // frames
+  int keyframe_interval = 8;        // frames ...
+  // ... and at least this long since the last keyframe: at 90 fps 8 frames are a tenth of a
+  // second, and keyframes that close only repeat each other (and the local BA with them).
+  double keyframe_min_interval_s = 0.25;
   double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
   // Weak tracking (fewer inliers than this) takes a keyframe after `weak_keyframe_interval`
   // frames: in a fast turn towards unmapped space the map must grow before the old points
@@ -284,6 +287,7 @@ struct MonocularTrackerOptions {
   // baselines would triangulate badly.
   int keyframe_min_inliers = 80;
   int weak_keyframe_interval = 3;
+  double weak_keyframe_min_interval_s = 0.09;  // and this long, as for keyframe_interval
   int triangulation_neighbours = 6;
   int max_lost_frames = 15;         // then the next initialisation starts a new map
   bool cull_points = true;          // CullRecentMapPoints at every keyframe
@@ -317,13 +321,17 @@ void DeclareFields(V& v, MonocularTrackerOptions& o) {
   v.Field("orb_features", o.orb.num_features, AtLeast(100), "features", "ORB features extracted per frame");
   v.Field("orb_first_level", o.orb.first_level, Between(-1, 8), "levels",
           "ORB pyramid levels skipped at full resolution; -1: as many as bring the width to 960 px");
-  v.Field("keyframe_interval", o.keyframe_interval, AtLeast(1), "frames", "a keyframe at least this often");
+  v.Field("keyframe_interval", o.keyframe_interval, AtLeast(1), "frames", "a keyframe at least this often ...");
+  v.Field("keyframe_min_interval_s", o.keyframe_min_interval_s, AtLeast(0), "s",
+          "... once this long has passed since the last one too (high frame rates)");
   v.Field("keyframe_inlier_ratio", o.keyframe_inlier_ratio, AboveUpTo(0, 1), "",
           "a keyframe when tracking falls below this share of the reference keyframe's");
   v.Field("keyframe_min_inliers", o.keyframe_min_inliers, AtLeast(0), "inliers",
           "weak tracking: fewer inliers than this ...");
   v.Field("weak_keyframe_interval", o.weak_keyframe_interval, AtLeast(1), "frames",
-          "... takes a keyframe after this many frames");
+          "... takes a keyframe after this many frames ...");
+  v.Field("weak_keyframe_min_interval_s", o.weak_keyframe_min_interval_s, AtLeast(0), "s",
+          "... and this long since the last keyframe");
   v.Field("search_radius_px", o.tracking.search_radius_px, Positive(), "px",
           "projection search radius when tracking the local map");
   v.Field("min_tracking_inliers", o.tracking.min_inliers, AtLeast(6), "inliers",
