@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, renders a built-in scenario and runs the main job on it,
-# then evaluates against the renderer's exact ground truth and prints the result table.
+# then evaluates against the renderer's exact ground truth, prints the result table and
+# draws the run (plots and one HTML page).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup.sh"
@@ -17,5 +18,7 @@ echo "== marker-aided metric SLAM (monotag run, mode full)"
 echo "== evaluation against the exact ground truth (SE(3), no scale fitted)"
 "$monotag" eval --est "$work/out" --ref "$work/rec/gt/camera.tum" \
   --json "$work/report.json" --plot "$work/plot.png" --force
+echo "== plots and a page that opens offline (monotag report)"
+"$monotag" report "$work/out" --out "$work/report" --force
 echo "== outputs: $work/out (frames.jsonl, events.jsonl, maps/, marker_map.json, summary.json);" \
-  "report: $work/report.json; plot: $work/plot.png"
+  "evaluation: $work/report.json; page: $work/report/report.html"
