@@ -36,11 +36,6 @@ struct BatchRecording {
   std::vector<std::string> sets;
 };
 
-std::string Resolve(const fs::path& base, const std::string& path) {
-  if (path.empty() || fs::path(path).is_absolute()) return path;
-  return (base / path).lexically_normal().string();
-}
-
 // A JSON manifest (schema monotag.batch/1) or a text file of inputs, one per line; paths
 // relative to the manifest. Names are unique folder names (an input's last component).
 std::vector<BatchRecording> ReadManifest(const std::string& path) {
@@ -82,9 +77,9 @@ std::vector<BatchRecording> ReadManifest(const std::string& path) {
   std::set<std::string> names;
   for (BatchRecording& r : recordings) {
     if (r.input.empty()) throw ConfigError(path + ": a recording without an 'input'");
-    r.input = Resolve(base, r.input);
-    r.calib = Resolve(base, r.calib);
-    r.markers = Resolve(base, r.markers);
+    r.input = ResolveAgainst(base, r.input);
+    r.calib = ResolveAgainst(base, r.calib);
+    r.markers = ResolveAgainst(base, r.markers);
     if (!fs::exists(r.input)) throw IoError(path + ": input '" + r.input + "' does not exist");
     if (r.name.empty()) {
       r.name = fs::path(r.input).lexically_normal().filename().string();

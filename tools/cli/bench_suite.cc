@@ -10,6 +10,7 @@
 #include "monotag/core/json_fields.h"
 #include "monotag/core/json_geometry.h"
 #include "monotag/synth/scenarios.h"
+#include "shell.h"
 
 namespace monotag::cli {
 namespace fs = std::filesystem;
@@ -21,10 +22,6 @@ const std::set<std::string>& Metrics() {
   static const std::set<std::string> names = {"se3_ate_mm", "primary_coverage", "sim3_ate_mm", "availability",
                                               "rpe_1s_mm",  "maps",             "time_x_video"};
   return names;
-}
-
-std::string Resolve(const fs::path& base, const std::string& path) {
-  return path.empty() || fs::path(path).is_absolute() ? path : (base / path).lexically_normal().string();
 }
 
 }  // namespace
@@ -44,7 +41,7 @@ BenchSuite ReadBenchSuite(const std::string& path) {
   f.Get("schema", &schema);
   if (schema != "monotag.bench_suite/1") throw ConfigError("suite '" + path + "': schema must be 'monotag.bench_suite/1'");
   f.Get("baseline", &suite.baseline);
-  suite.baseline = Resolve(base, suite.baseline);
+  suite.baseline = ResolveAgainst(base, suite.baseline);
   const nlohmann::json* entries = f.Child("entries");
   f.Finish();
   if (!entries || !entries->is_array() || entries->empty())
@@ -75,7 +72,7 @@ BenchSuite ReadBenchSuite(const std::string& path) {
       if (std::find(known.begin(), known.end(), e.scenario) == known.end())
         throw ConfigError(where + ": unknown scenario '" + e.scenario + "'");
     }
-    e.recording = Resolve(base, e.recording);
+    e.recording = ResolveAgainst(base, e.recording);
     if (e.mode != "full" && e.mode != "orb" && e.mode != "markers")
       throw ConfigError(where + ": mode '" + e.mode + "' is not full, orb or markers");
     for (const auto& [metric, tolerance] : e.tolerances) {
@@ -90,7 +87,7 @@ BenchSuite ReadBenchSuite(const std::string& path) {
       if (const nlohmann::json* extrinsic = rf.Child("camera_from_body"))
         e.reference.model.camera_from_body = PoseFromJson(*extrinsic, where + ".reference.camera_from_body");
       rf.Finish();
-      if (e.scenario.empty() || fs::path(e.reference.path).is_absolute()) e.reference.path = Resolve(base, e.reference.path);
+      if (e.scenario.empty() || fs::path(e.reference.path).is_absolute()) e.reference.path = ResolveAgainst(base, e.reference.path);
     }
     if (e.odometry_hz < 0.0 || (e.odometry_hz > 0.0 && e.scenario.empty()))
       throw ConfigError(where + ": 'odometry_hz' must be positive and belongs to a scenario entry");

@@ -4,7 +4,6 @@
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -57,10 +56,10 @@ void RunReport(const ReportArgs& args) {
     command += " --ref " + ShellQuote(reference) + " --eval " + ShellQuote(evaluation);
   }
   const std::string log = out.path() + "/.plot.log";
-  const int status = std::system((command + " > " + ShellQuote(log) + " 2>&1").c_str());
+  const int code = RunLogged(command, log);
   const std::string printed = fs::exists(log) ? ReadTextFile(log) : "";
   fs::remove(log);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  if (code != 0) {
     const bool no_matplotlib = printed.find("No module named 'matplotlib'") != std::string::npos ||
                                printed.find("No module named 'numpy'") != std::string::npos;
     throw RunError(no_matplotlib ? "report: python3-matplotlib is not installed (scripts/setup.sh installs it)"

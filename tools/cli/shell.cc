@@ -31,6 +31,10 @@ std::string LastLine(const std::filesystem::path& log) {
   return text.substr(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
 }
 
+std::string ResolveAgainst(const std::filesystem::path& base, const std::string& path) {
+  return path.empty() || std::filesystem::path(path).is_absolute() ? path : (base / path).lexically_normal().string();
+}
+
 std::string SelfExecutable() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
 
 }  // namespace monotag::cli

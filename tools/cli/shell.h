@@ -1,5 +1,5 @@
 #pragma once
-// Commands the CLI runs through the shell (bench, batch, report): quoting and logs.
+// What bench, batch and report share: shell quoting, logged commands, manifest paths.
 
 #include <filesystem>
 #include <string>
@@ -14,6 +14,10 @@ int RunLogged(const std::string& command, const std::filesystem::path& log);
 
 // The last line of a log ("" when it cannot be read): what a failure message quotes.
 std::string LastLine(const std::filesystem::path& log);
+
+// A path a manifest or suite names, taken relative to the folder `base` it lies in
+// (absolute and empty paths as they are).
+std::string ResolveAgainst(const std::filesystem::path& base, const std::string& path);
 
 // This executable, to run its own subcommands.
 std::string SelfExecutable();
