@@ -50,8 +50,13 @@ inline void BlackenFrames(const std::filesystem::path& recording, int first, int
 
 // A fixture several tests share: ctest runs them side by side, so the first to take the
 // lock makes it and the others wait, then reuse it. `ready` exists once it is complete.
+// The lock lies in the temporary folder, not beside `ready`: that folder may not exist yet
+// (a lock that cannot be created locks nothing).
 inline void MakeSharedFixture(const std::filesystem::path& ready, const std::function<void()>& make) {
-  const std::string lock = ready.string() + ".lock";
+  std::string name = ready.string();
+  for (char& c : name)
+    if (c == '/') c = '_';
+  const std::string lock = (std::filesystem::temp_directory_path() / ("monotag_fixture" + name + ".lock")).string();
   const int fd = ::open(lock.c_str(), O_CREAT | O_RDWR, 0644);
   if (fd >= 0) ::flock(fd, LOCK_EX);
   if (!std::filesystem::exists(ready)) make();
