@@ -2,12 +2,14 @@
 # A long recording: `two_stations` walked LAPS times (20 s a lap, 600 frames), rendered once,
 # then `monotag run --mode MODE` on it. Prints accuracy, the map's size and the wall time of
 # every tenth of the run, to see whether the per-frame cost stays flat as revisits pile up.
-# Usage: benchmarks/long_run.sh [LAPS] [MODE] [WORKDIR]
+# Usage: benchmarks/long_run.sh [LAPS] [MODE] [WORKDIR] [RUN OPTIONS...]
+# (options after WORKDIR go to `monotag run`, e.g. --set tracker.keyframe_novelty_ratio=0)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 laps="${1:-5}"
 mode="${2:-full}"
 work="${3:-/tmp/monotag_long_run}"
+shift $(( $# < 3 ? $# : 3 ))
 monotag="${MONOTAG_BUILD_DIR:-$root/build}/tools/cli/monotag"
 rec="$work/two_stations_x$laps"
 out="$work/two_stations_x$laps-$mode"
@@ -30,7 +32,7 @@ PY
 fi
 rm -rf "$out"
 log="$work/run-$mode.log"
-/usr/bin/time -f "peak RSS %M kB" "$monotag" run "$rec" --mode "$mode" --out "$out" 2> "$log"
+/usr/bin/time -f "peak RSS %M kB" "$monotag" run "$rec" --mode "$mode" --out "$out" "$@" 2> "$log"
 "$monotag" -v 0 eval --est "$out" --ref "$rec/gt/camera.tum"
 python3 - "$log" "$out/summary.json" <<'PY'
 import json, re, sys

@@ -368,6 +368,57 @@ TEST(FullRun, RevisitedAnchorClosesTheLoop) {
   EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
 }
 
+// A second lap of the same loop is a revisit (tracker.keyframe_revisit_share): its frames are
+// tracked in the first lap's keyframes, which lead the local map, and scheduled keyframes
+// come at most once a second, so the map stops growing along a path it already holds; every
+// frame keeps its pose and the accuracy stays.
+TEST(FullRun, ASecondLapOfTheSameLoopAddsFewKeyFramesAndKeepsTheAccuracy) {
+  const fs::path lap_scene = Temp("lap_scene.json"), scene_path = Temp("two_laps.json"), rec = Temp("two_laps_rec");
+  ASSERT_EQ(std::system((std::string(MONOTAG_BINARY) + " synth --scenario desk_loop --print-scene > " +
+                         lap_scene.string()).c_str()),
+            0);
+  nlohmann::json scene = ReadJson(lap_scene);
+  const nlohmann::json lap = scene["camera_path"];  // a closed loop of 10 s
+  const double period = lap.back()["t_s"].get<double>();
+  for (size_t i = 1; i < lap.size(); ++i) {
+    nlohmann::json waypoint = lap[i];
+    waypoint["t_s"] = waypoint["t_s"].get<double>() + period;
+    scene["camera_path"].push_back(waypoint);
+  }
+  scene["fps"] = 15.0;
+  const int frames = static_cast<int>(std::lround(2 * period * 15.0));
+  scene["frames"] = frames;
+  WriteFileAtomically(scene_path.string(), scene.dump());
+  ASSERT_EQ(Monotag("synth --scene " + scene_path.string() + " --out " + rec.string() + " --force"), 0);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  struct Lap {
+    int first = 0, second = 0;  // keyframes made in each lap
+    double ate_m = 0.0;
+    int frames = 0;
+  };
+  const auto run = [&](const std::string& name, const std::string& options) {
+    const fs::path out = Temp(name);
+    EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force " + options), 0);
+    Lap result;
+    for (const auto& e : ReadLines(out / "events.jsonl"))
+      if (e["type"] == "keyframe") ++(e["frame"].get<int>() < frames / 2 ? result.first : result.second);
+    const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(out.string()), truth, {});
+    if (!report.maps.empty()) result.ate_m = report.maps[0].ate_rmse_m, result.frames = report.maps[0].frames;
+    return result;
+  };
+  const Lap revisit = run("two_laps_out", "");
+  const Lap every_lap = run("two_laps_every", "--set tracker.keyframe_revisit_share=1");
+  std::printf("desk_loop twice: keyframes %d + %d (%d + %d without the revisit rule), SE(3) ATE %.2f mm (%.2f mm)\n",
+              revisit.first, revisit.second, every_lap.first, every_lap.second, revisit.ate_m * 1000,
+              every_lap.ate_m * 1000);
+  EXPECT_EQ(revisit.frames, frames);
+  EXPECT_EQ(every_lap.frames, frames);
+  EXPECT_LE(revisit.second, 0.6 * revisit.first);
+  EXPECT_GE(every_lap.second, 0.8 * every_lap.first);  // the rule, not the scene, makes the difference
+  EXPECT_LE(revisit.ate_m, 0.0015);
+  EXPECT_LE(revisit.ate_m, 1.1 * every_lap.ate_m);
+}
+
 // An unreadable frame in the middle of a recording, read by the front-end thread, stops the
 // run with an I/O error (exit 3); the output folder is not created in its place.
 TEST(FullRun, UnreadableFrameStopsTheRunWithAnIoError) {

@@ -1,6 +1,8 @@
 #include "slam/frame_tracker.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "monotag/backend/point_bundle_adjustment.h"
 #include "monotag/core/flat_map.h"
@@ -123,6 +125,28 @@ FrameTrackingResult TrackFrame(const Camera& camera, const Map& map, const std::
   result.ok = result.inliers >= options.min_inliers;
   result.reason = result.ok ? "ok" : "too_few_inliers";
   return result;
+}
+
+double RevisitShare(const Map& map, const FrameTrackingResult& tracked, TimestampNs now_ns, double age_s) {
+  if (tracked.inlier_matches.empty()) return 0.0;
+  int old = 0;
+  for (const auto& [index, p] : tracked.inlier_matches)
+    if (const MapPoint* point = map.FindMapPoint(p))
+      old += std::any_of(point->observations.begin(), point->observations.end(), [&](const auto& observation) {
+        return MadeBefore(map.keyframe(observation.first), now_ns, age_s);
+      });
+  return static_cast<double>(old) / tracked.inlier_matches.size();
+}
+
+std::pair<KeyFrameId, int> MostSharedKeyFrame(const Map& map, const FrameTrackingResult& tracked) {
+  std::map<KeyFrameId, int> shared;
+  for (const auto& [index, p] : tracked.inlier_matches)
+    if (const MapPoint* point = map.FindMapPoint(p))
+      for (const auto& [k, keypoint] : point->observations) ++shared[k];
+  std::pair<KeyFrameId, int> best{KeyFrameId(), 0};
+  for (const auto& [k, count] : shared)
+    if (count >= best.second) best = {k, count};
+  return best;
 }
 
 }  // namespace monotag

@@ -10,6 +10,7 @@
 
 #include "monotag/core/camera.h"
 #include "monotag/core/map.h"
+#include "monotag/core/time.h"
 #include "monotag/frontend/orb_extractor.h"
 #include "monotag/tracker/tracker_options.h"
 
@@ -35,6 +36,20 @@ int PredictedOctave(int reference_octave, double reference_distance, double dist
 std::vector<KeyPointObservation> ToKeyPointObservations(const OrbFeatures& features);
 // And back: a keyframe's keypoints as the matcher takes them (descriptors apart).
 std::vector<OrbKeypoint> ToOrbKeypoints(const std::vector<KeyPointObservation>& keypoints, double scale_factor);
+
+// Whether a keyframe was made at least `age_s` before `now_ns`; a loaded one (another
+// recording's) always was.
+inline bool MadeBefore(const KeyFrame& keyframe, TimestampNs now_ns, double age_s) {
+  return !keyframe.frame.valid() || NsToSeconds(now_ns - keyframe.timestamp_ns) >= age_s;
+}
+
+// The share of a tracking result's inliers that keyframes made `age_s` before `now_ns`
+// see: near 1 on a revisit, near 0 where the map is being made.
+double RevisitShare(const Map& map, const FrameTrackingResult& tracked, TimestampNs now_ns, double age_s);
+
+// The keyframe that observes the most of a tracking result's inlier points (ties: the
+// newest) and how many it observes; an invalid id when none does.
+std::pair<KeyFrameId, int> MostSharedKeyFrame(const Map& map, const FrameTrackingResult& tracked);
 
 // `resolved`: the candidates' map points in the same order, when the caller holds them (the
 // tracker's cached local map); otherwise each is looked up.

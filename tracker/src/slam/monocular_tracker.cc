@@ -280,9 +280,19 @@ void MonocularTracker::Track(const PreparedFrame& current, TrackedFrame* record)
                                 .norm();
     need_keyframe = distance > 0 && baseline >= options_.metric.seeded_keyframe_baseline_ratio * distance;
   } else {
+    const bool revisit = options_.keyframe_revisit_share < 1.0 &&
+                         RevisitShare(map, tracked, current.timestamp_ns, options_.keyframe_revisit_age_s) >
+                             options_.keyframe_revisit_share;
+    if (revisit) {
+      const auto [leading, shared] = MostSharedKeyFrame(map, tracked);
+      if (leading.valid()) reference_keyframe_ = leading;
+    }
     // The schedule counts frames and time: at a high frame rate frames come too close.
     const double since_s = NsToSeconds(current.timestamp_ns - last_keyframe_ns_);
-    need_keyframe = (frames_since_keyframe_ >= options_.keyframe_interval && since_s >= options_.keyframe_min_interval_s) ||
+    const bool scheduled = frames_since_keyframe_ >= options_.keyframe_interval &&
+                           since_s >= (revisit ? std::max(options_.keyframe_revisit_interval_s, options_.keyframe_min_interval_s)
+                                               : options_.keyframe_min_interval_s);
+    need_keyframe = scheduled ||
                     tracked.inliers < options_.keyframe_inlier_ratio * reference_tracked_ ||
                     (tracked.inliers < options_.keyframe_min_inliers &&
                      frames_since_keyframe_ >= options_.weak_keyframe_interval &&

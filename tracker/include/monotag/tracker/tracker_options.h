@@ -281,6 +281,16 @@ struct MonocularTrackerOptions {
   // second, and keyframes that close only repeat each other (and the local BA with them).
   double keyframe_min_interval_s = 0.25;
   double keyframe_inlier_ratio = 0.7;  // of the reference keyframe's tracked points
+  // A revisit: more than this share of the frame's inliers are points that keyframes made
+  // `keyframe_revisit_age_s` or longer before see (1: never). The map already holds the
+  // view: the reference keyframe (the local map's centre) becomes the one sharing the most
+  // tracked points, and scheduled keyframes come at most every `keyframe_revisit_interval_s`
+  // (the inlier-ratio and weak-tracking rules still add them where the old map thins out).
+  // Without it every lap of a long recording adds keyframes and duplicate points along the
+  // same path, and the cost per frame grows with the laps.
+  double keyframe_revisit_share = 0.8;
+  double keyframe_revisit_age_s = 5.0;
+  double keyframe_revisit_interval_s = 1.0;
   // Weak tracking (fewer inliers than this) takes a keyframe after `weak_keyframe_interval`
   // frames: in a fast turn towards unmapped space the map must grow before the old points
   // leave the view (ORB-SLAM's weak-tracking keyframe rule); not every frame, whose tiny
@@ -326,6 +336,12 @@ void DeclareFields(V& v, MonocularTrackerOptions& o) {
           "... once this long has passed since the last one too (high frame rates)");
   v.Field("keyframe_inlier_ratio", o.keyframe_inlier_ratio, AboveUpTo(0, 1), "",
           "a keyframe when tracking falls below this share of the reference keyframe's");
+  v.Field("keyframe_revisit_share", o.keyframe_revisit_share, Between(0.0, 1.0), "",
+          "a revisit: more than this share of the inliers are old points (1: never) ...");
+  v.Field("keyframe_revisit_age_s", o.keyframe_revisit_age_s, AtLeast(0), "s",
+          "... seen by keyframes made this long before the frame");
+  v.Field("keyframe_revisit_interval_s", o.keyframe_revisit_interval_s, AtLeast(0), "s",
+          "on a revisit a scheduled keyframe at most this often");
   v.Field("keyframe_min_inliers", o.keyframe_min_inliers, AtLeast(0), "inliers",
           "weak tracking: fewer inliers than this ...");
   v.Field("weak_keyframe_interval", o.weak_keyframe_interval, AtLeast(1), "frames",
