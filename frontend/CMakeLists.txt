@@ -12,11 +12,15 @@ add_library(monotag_frontend
   src/marker_observation_json.cc
   src/orb_extractor.cc
   src/orb_matcher.cc
+  src/png_gray8.cc
   src/recording.cc
 )
 add_library(monotag::frontend ALIAS monotag_frontend)
+# libdeflate: the inflate of the greyscale PNG fast path (src/png_gray8.h).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(libdeflate REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
 target_include_directories(monotag_frontend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(monotag_frontend
   PUBLIC monotag::core nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_calib3d opencv_features2d opencv_aruco opencv_imgproc opencv_imgcodecs opencv_videoio spdlog::spdlog
-          yaml-cpp monotag_warnings)
+          yaml-cpp PkgConfig::libdeflate monotag_warnings)

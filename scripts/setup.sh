@@ -11,7 +11,7 @@ packages=(
   nlohmann-json3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev
-  libyaml-cpp-dev
+  libyaml-cpp-dev libdeflate-dev
   libcairo2-dev poppler-utils librsvg2-bin
   libhdf5-dev python3-h5py colmap
   parallel slurm-wlm munge

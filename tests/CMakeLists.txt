@@ -9,7 +9,8 @@ function(monotag_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE monotag_test_main ${ARG_LIBS} monotag_warnings)
   # Tests may reach a module's private headers (its src/), nothing else may.
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tracker/src ${PROJECT_SOURCE_DIR}/backend/src)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tracker/src ${PROJECT_SOURCE_DIR}/backend/src
+                                                ${PROJECT_SOURCE_DIR}/frontend/src)
   target_compile_definitions(${name} PRIVATE
     MONOTAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MONOTAG_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
@@ -24,7 +25,8 @@ monotag_add_test(core_test
 monotag_add_test(frontend_test
   SOURCES frontend/calibration_io_test.cc frontend/recording_test.cc frontend/marker_config_test.cc
           frontend/marker_admission_test.cc frontend/orb_extractor_test.cc frontend/orb_matcher_test.cc
-  LIBS monotag::frontend monotag::plugins monotag::synth opencv_core opencv_imgcodecs)
+          frontend/png_gray8_test.cc
+  LIBS monotag::frontend monotag::plugins monotag::synth opencv_core opencv_imgcodecs PkgConfig::libdeflate)
 
 monotag_add_test(synth_test
   SOURCES synth/scene_test.cc synth/renderer_exactness_test.cc

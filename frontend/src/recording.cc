@@ -1,6 +1,7 @@
 #include "monotag/frontend/recording.h"
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -10,6 +11,7 @@
 #include <sstream>
 
 #include "image_convert.h"
+#include "png_gray8.h"
 #include "monotag/core/errors.h"
 #include "monotag/core/file_io.h"
 #include "monotag/core/logging.h"
@@ -147,6 +149,21 @@ class FrameChecks {
   TimestampNs last_timestamp_ns_ = 0;
 };
 
+// The fast path of png_gray8.h for a file named .png; false leaves the file to OpenCV.
+bool ReadGray8Png(const std::string& file, Image* image) {
+  std::string extension = std::filesystem::path(file).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (extension != ".png") return false;
+  std::ifstream in(file, std::ios::binary | std::ios::ate);
+  if (!in) return false;
+  const std::streamoff size = in.tellg();
+  if (size <= 0) return false;
+  std::string bytes(static_cast<size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), size)) return false;
+  return DecodeGray8Png(bytes, image);
+}
+
 class ImageListSource : public FrameSource {
  public:
   ImageListSource(std::vector<std::string> files, Clock clock, bool grayscale,
@@ -164,14 +181,16 @@ class ImageListSource : public FrameSource {
   bool Next(RecordingFrame* frame) override {
     if (next_ >= static_cast<int64_t>(files_.size())) return false;
     const std::string& file = files_[next_];
-    const cv::Mat mat = cv::imread(file, cv::IMREAD_UNCHANGED);
-    if (mat.empty()) throw IoError("cannot read image '" + file + "' (frame " + std::to_string(next_) + ")");
+    if (!ReadGray8Png(file, &frame->image)) {
+      const cv::Mat mat = cv::imread(file, cv::IMREAD_UNCHANGED);
+      if (mat.empty()) throw IoError("cannot read image '" + file + "' (frame " + std::to_string(next_) + ")");
+      if (!ImageFromMat(mat, grayscale_, &depth_, &frame->image))
+        throw IoError("image '" + file + "' has an unsupported pixel format");
+      WarnOnceAboutDepth(description_, &depth_, &depth_warned_);
+    }
     frame->index = next_;
     frame->origin = file;
     frame->timestamp_ns = clock_.At(next_);
-    if (!ImageFromMat(mat, grayscale_, &depth_, &frame->image))
-      throw IoError("image '" + file + "' has an unsupported pixel format");
-    WarnOnceAboutDepth(description_, &depth_, &depth_warned_);
     checks_.Check(*frame, clock_.origin());
     ++next_;
     return true;

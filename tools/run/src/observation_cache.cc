@@ -1,5 +1,7 @@
 #include "observation_cache.h"
 
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -19,10 +21,23 @@ constexpr const char* kSchema = "monotag.observations/1";
 }  // namespace
 
 std::string ImageHash(const Image& image) {
+  // FNV-1a over 8-byte words in four independent lanes: byte by byte, the multiply chain
+  // cost 2 ms for a 1920x1080 frame (as much as decoding a quarter of it).
+  constexpr uint64_t kPrime = 1099511628211ull;
+  uint64_t lanes[4] = {14695981039346656037ull, 1, 2, 3};
+  const uint8_t* bytes = image.pixels.data();
+  const size_t words = image.pixels.size() / 8;
+  for (size_t i = 0; i < words; ++i) {
+    uint64_t word;
+    std::memcpy(&word, bytes + 8 * i, 8);
+    uint64_t& lane = lanes[i % 4];
+    lane = (lane ^ word) * kPrime;
+  }
   Fnv1aHash hash;
   const int header[3] = {image.width, image.height, image.channels};
   hash.Add(header, sizeof(header));
-  hash.Add(image.pixels.data(), image.pixels.size());
+  hash.Add(lanes, sizeof(lanes));
+  hash.Add(bytes + 8 * words, image.pixels.size() - 8 * words);
   return hash.hex();
 }
 
