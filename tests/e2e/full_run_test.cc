@@ -368,6 +368,71 @@ TEST(FullRun, RevisitedAnchorClosesTheLoop) {
   EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
 }
 
+// Issue 17, marker_board: a close hand-held camera over 18 unsurveyed 34 mm anchors (radtan
+// k1 -0.42). The map is seeded on one anchor; the others register from a corners-only solve of
+// the keyframes that see them beside registered ones (metric.register_from_marker_poses), not
+// only once the ORB-placed keyframes explain their single-view estimates.
+TEST(FullRun, ABoardOfUnsurveyedAnchorsRegistersBesideTheSeed) {
+  const fs::path rec = Temp("board_rec");
+  ASSERT_EQ(Monotag("synth --scenario marker_board --out " + rec.string() + " --force"), 0);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  std::map<int, Eigen::Vector3d> true_centres;
+  const nlohmann::json truth_markers = ReadJson(rec / "gt" / "markers.json");
+  for (const auto& m : truth_markers["markers"]) {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (const auto& c : m["corners_world_m"]) centre += Eigen::Vector3d(c[0], c[1], c[2]) / 4.0;
+    true_centres[m["id"].get<int>()] = centre;
+  }
+  struct Board {
+    int frames = 0, with_marker = 0;
+    double ate_m = 1.0, layout_rms_m = 1.0;
+    std::map<int, Eigen::Vector3d> registered;  // centres
+  };
+  const auto run = [&](const std::string& name, const std::string& options) {
+    const fs::path out = Temp(name);
+    EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force " + options), 0);
+    Board board;
+    for (const auto& frame : ReadLines(out / "frames.jsonl"))
+      for (const auto& m : frame["markers"])
+        if (m["accepted"].get<bool>()) {
+          ++board.with_marker;
+          break;
+        }
+    const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(out.string()), truth, {});
+    if (!report.maps.empty()) board.frames = report.maps[0].frames, board.ate_m = report.maps[0].ate_rmse_m;
+    const nlohmann::json marker_map = ReadJson(out / "marker_map.json");
+    for (const auto& m : marker_map["maps"][0]["markers"]) {
+      if (m["state"] != "registered") continue;
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const auto& c : m["corners_world_m"]) centre += Eigen::Vector3d(c[0], c[1], c[2]) / 4.0;
+      board.registered[m["id"].get<int>()] = centre;
+    }
+    // The layout without an alignment: every distance between two registered anchors.
+    double sum = 0.0;
+    int pairs = 0;
+    for (const auto& [a, ca] : board.registered)
+      for (const auto& [b, cb] : board.registered) {
+        if (b <= a) continue;
+        const double error = (ca - cb).norm() - (true_centres.at(a) - true_centres.at(b)).norm();
+        sum += error * error;
+        ++pairs;
+      }
+    if (pairs > 0) board.layout_rms_m = std::sqrt(sum / pairs);
+    return board;
+  };
+  const Board board = run("board_out", "");
+  const Board without = run("board_without", "--set metric.register_from_marker_poses=false");
+  std::printf("marker_board full: %d of %d frames with a marker, SE(3) ATE %.2f mm, %zu anchors registered, "
+              "layout RMS %.3f mm (without the corners-only registration: %zu anchors, %.2f mm)\n",
+              board.frames, board.with_marker, board.ate_m * 1000, board.registered.size(),
+              board.layout_rms_m * 1000, without.registered.size(), without.ate_m * 1000);
+  EXPECT_GE(board.frames, 0.98 * board.with_marker);
+  EXPECT_LE(board.ate_m, 0.002);
+  EXPECT_EQ(board.registered.size(), true_centres.size());
+  EXPECT_LE(board.layout_rms_m, 0.001);
+  EXPECT_LT(without.registered.size(), true_centres.size() / 2);  // the path this test is about
+}
+
 // A second lap of the same loop is a revisit (tracker.keyframe_revisit_share): its frames are
 // tracked in the first lap's keyframes, which lead the local map, and scheduled keyframes
 // come at most once a second, so the map stops growing along a path it already holds; every

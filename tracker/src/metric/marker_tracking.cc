@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <optional>
 #include <set>
+#include <string>
 
 #include "monotag/backend/joint_bundle_adjustment.h"
 #include "monotag/core/angles.h"
@@ -245,6 +247,132 @@ JointPoseResult RefinePoseWithMarkers(const Camera& camera, const Map& map, cons
   return result;
 }
 
+namespace {
+
+bool IsRegistered(const Map& map, int id) {
+  const auto it = map.markers().find(id);
+  return it != map.markers().end() && it->second.registered;
+}
+
+// The second registration path (MetricOptions::register_from_marker_poses): candidates seen
+// in keyframes beside registered anchors, placed by a corners-only solve of those keyframes.
+std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const MetricOptions& options,
+                                         const std::set<int>& awaiting, std::vector<std::string>* details) {
+  const auto is_candidate = [&](int id) {
+    const auto it = map->markers().find(id);
+    return it != map->markers().end() && !it->second.registered && !it->second.side_contradicted &&
+           !awaiting.count(id);
+  };
+  std::vector<KeyFrameId> keyframes;
+  std::map<int, std::vector<Rigid3d>> starts;  // candidate -> single-view estimates in the map
+  for (const auto& [id, kf] : map->keyframes()) {
+    bool anchor = false, candidate = false;
+    for (const KeyFrameMarker& m : kf.markers) {
+      if (m.weight < 1.0) continue;
+      anchor = anchor || IsRegistered(*map, m.id);
+      candidate = candidate || is_candidate(m.id);
+    }
+    if (!anchor || !candidate) continue;
+    keyframes.push_back(id);
+    for (const KeyFrameMarker& m : kf.markers)
+      if (m.weight >= 1.0 && m.resolved && is_candidate(m.id))
+        starts[m.id].push_back(kf.camera_from_world.Inverse() * m.camera_from_marker[0]);
+  }
+  if (keyframes.empty() || starts.empty()) return {};
+  JointBundleProblem problem;
+  std::map<int, int> marker_slot;
+  const auto add_marker = [&](int id, const Rigid3d& world_from_marker, double side, bool fixed) {
+    marker_slot[id] = static_cast<int>(problem.world_from_marker.size());
+    problem.world_from_marker.push_back(world_from_marker);
+    problem.side_m.push_back(side);
+    problem.marker_fixed.push_back(fixed);
+  };
+  for (const auto& [id, estimates] : starts) {
+    // The estimate nearest the mean position starts it, at the mean position.
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const Rigid3d& e : estimates) mean += e.translation / static_cast<double>(estimates.size());
+    const Rigid3d* nearest = &estimates[0];
+    for (const Rigid3d& e : estimates)
+      if ((e.translation - mean).norm() < (nearest->translation - mean).norm()) nearest = &e;
+    add_marker(id, Rigid3d(nearest->rotation, mean), map->markers().at(id).side_m, false);
+  }
+  std::vector<std::pair<KeyFrameId, const KeyFrameMarker*>> observed;  // per marker observation
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    const KeyFrame& kf = map->keyframe(keyframes[k]);
+    problem.camera_from_world.push_back(kf.camera_from_world);
+    problem.camera_fixed.push_back(false);
+    for (const KeyFrameMarker& m : kf.markers) {
+      if (m.weight < 1.0) continue;
+      if (!marker_slot.count(m.id)) {
+        if (!IsRegistered(*map, m.id)) continue;
+        const MarkerLandmark& anchor = map->markers().at(m.id);
+        add_marker(m.id, anchor.world_from_marker, anchor.side_m, true);
+      }
+      problem.marker_observations.push_back(CornerObservation(m, static_cast<int>(k), marker_slot.at(m.id)));
+      observed.push_back({keyframes[k], &m});
+    }
+  }
+  const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 30));
+  if (!summary.usable) return {};
+  const double gate_px = 2.0 * options.max_marker_rms_px;
+  // The solve must explain the registered anchors and keep every keyframe near its map pose:
+  // otherwise the markers tell another story than the map, and nothing registers from it.
+  for (size_t i = 0; i < observed.size(); ++i)
+    if (IsRegistered(*map, observed[i].second->id) && !(summary.marker_rms_px[i] <= gate_px)) return {};
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    const KeyFrame& kf = map->keyframe(keyframes[k]);
+    const double allowed = options.registration_max_disagreement_m + 0.03 * MedianMarkerDistance(kf.markers);
+    if ((problem.camera_from_world[k].Inverse().translation - kf.camera_from_world.Inverse().translation).norm() >
+        allowed)
+      return {};
+  }
+  std::vector<int> registered;
+  for (const auto& [id, estimates] : starts) {
+    const int slot = marker_slot.at(id);
+    const Rigid3d& world_from_marker = problem.world_from_marker[slot];
+    std::vector<Eigen::Vector3d> centres;
+    std::vector<MarkerSideView> side_views;
+    bool explained = true;
+    double worst = 0.0;
+    for (size_t i = 0; i < observed.size(); ++i) {
+      if (observed[i].second->id != id) continue;
+      const int camera_slot = problem.marker_observations[i].camera;
+      const Rigid3d& camera_from_world = problem.camera_from_world[camera_slot];
+      explained = explained && summary.marker_rms_px[i] <= gate_px &&
+                  (camera_from_world * world_from_marker).translation.z() > 0;
+      worst = std::max(worst, summary.marker_rms_px[i]);
+      const Eigen::Vector3d centre = camera_from_world.Inverse().translation;
+      centres.push_back(centre);
+      if (observed[i].second->resolved)
+        side_views.push_back(
+            {centre, (camera_from_world.Inverse() * observed[i].second->camera_from_marker[0]).translation - centre});
+    }
+    double baseline = 0.0;
+    for (const Eigen::Vector3d& a : centres)
+      for (const Eigen::Vector3d& b : centres) baseline = std::max(baseline, (a - b).norm());
+    if (!explained || static_cast<int>(centres.size()) < options.registration_min_keyframes ||
+        baseline < options.registration_min_baseline_m)
+      continue;
+    MarkerLandmark& landmark = map->mutable_marker(id);
+    const MarkerSideFit side_fit = FitMarkerSide(side_views);
+    if (SideContradicted(side_fit, options.max_side_disagreement)) {
+      landmark.side_contradicted = true;
+      landmark.measured_side_m = side_fit.ratio * landmark.side_m;
+      continue;
+    }
+    landmark.world_from_marker = world_from_marker;
+    landmark.registered = true;
+    registered.push_back(id);
+    if (details)
+      details->push_back("marker " + std::to_string(id) + ": " + std::to_string(centres.size()) +
+                         " keyframes beside registered anchors, baseline " + std::to_string(baseline) +
+                         " m, worst rms " + std::to_string(worst) + " px (corners-only solve)");
+  }
+  return registered;
+}
+
+}  // namespace
+
 std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOptions& options,
                                  std::vector<std::string>* details) {
   struct Estimate {
@@ -329,6 +457,8 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
       details->push_back("marker " + std::to_string(id) + ": " + std::to_string(list.size()) + " keyframes, baseline " +
                          std::to_string(baseline) + " m, worst rms " + std::to_string(worst) + " px");
   }
+  if (options.register_from_marker_poses)
+    for (const int id : RegisterFromMarkerPoses(camera, map, options, awaiting, details)) registered.push_back(id);
   return registered;
 }
 

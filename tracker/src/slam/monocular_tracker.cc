@@ -284,7 +284,7 @@ void MonocularTracker::Track(const PreparedFrame& current, TrackedFrame* record)
                          RevisitShare(map, tracked, current.timestamp_ns, options_.keyframe_revisit_age_s) >
                              options_.keyframe_revisit_share;
     if (revisit) {
-      const auto [leading, shared] = MostSharedKeyFrame(map, tracked);
+      const KeyFrameId leading = MostSharedKeyFrame(map, tracked).first;
       if (leading.valid()) reference_keyframe_ = leading;
     }
     // The schedule counts frames and time: at a high frame rate frames come too close.

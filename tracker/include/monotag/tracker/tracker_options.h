@@ -129,6 +129,13 @@ struct MetricOptions {
   double registration_min_baseline_m = 0.02;
   double registration_max_disagreement_m = 0.02;  // plus 3 % of the viewing distance
   double registration_max_disagreement_deg = 5.0;
+  // Candidates seen beside registered anchors also register from a corners-only solve of
+  // the keyframes that see both (registered anchors fixed; those keyframes and the
+  // candidates free), so that a board of unsurveyed markers becomes a map without waiting
+  // for the ORB structure to place every keyframe within a few pixels of the markers. The
+  // solve must explain every corner it holds within 2 x max_marker_rms_px and leave each
+  // keyframe within the registration disagreement of its map pose.
+  bool register_from_marker_poses = true;
   // A candidate whose views put it at a side this fraction off its declared one (and five
   // standard deviations off) contradicts the map's scale: a wrong side_m in markers.json.
   double max_side_disagreement = 0.15;
@@ -202,6 +209,8 @@ void DeclareFields(V& v, MetricOptions& o) {
           "metricisation: alignment RMS / travel, at most");
   v.Field("registration_min_keyframes", o.registration_min_keyframes, AtLeast(1), "keyframes",
           "a new anchor registers once seen from this many keyframes ...");
+  v.Field("register_from_marker_poses", o.register_from_marker_poses, AnyValue(), "",
+          "candidates beside registered anchors also register from a corners-only solve of their keyframes");
   v.Field("registration_min_baseline_m", o.registration_min_baseline_m, AtLeast(0), "m", "... over this baseline ...");
   v.Field("registration_max_disagreement_m", o.registration_max_disagreement_m, Positive(), "m",
           "... agreeing within this (plus 3 % of the distance) ...");
