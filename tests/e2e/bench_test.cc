@@ -49,6 +49,11 @@ TEST(Bench, ASuiteScoresItsEntriesAndHoldsThemToTheBaseline) {
   // The odometry reference through its extrinsic and offset is the camera's ground truth.
   EXPECT_NEAR(baseline["odometry"]["se3_ate_mm"].get<double>(), ate, 1e-6);
   EXPECT_DOUBLE_EQ(baseline["odometry"]["primary_coverage"].get<double>(), 1.0);
+  // Each run's peak memory, from its summary.json: a process of this size holds tens of MiB.
+  const double rss = baseline["scenario"]["peak_rss_mb"].get<double>();
+  EXPECT_GT(rss, 20.0);
+  EXPECT_LT(rss, 2048.0);
+  EXPECT_DOUBLE_EQ(rss, e2e::ReadJson(dir / "out" / "runs" / "scenario" / "summary.json")["peak_rss_mb"].get<double>());
 
   std::string printed;
   EXPECT_EQ(MonotagOutput(bench, &printed), 3) << printed;  // a report is there: --force

@@ -110,12 +110,14 @@ EntryResult RunEntry(const std::string& self, const BenchEntry& entry, const fs:
     const nlohmann::json summary = nlohmann::json::parse(ReadTextFile((out / "summary.json").string()));
     const double video_s = VideoSeconds(out / "frames.jsonl");
     const double time_x_video = video_s > 0 ? wall_s / video_s : 0.0;
+    const double peak_rss_mb = summary.value("peak_rss_mb", 0.0);
     if (static_cast<int>(reference.poses.size()) < options.min_associated_poses) {
       // Too few scored poses for an error: a result of its own (coverage), not a failure.
       result.metrics = {{"primary_coverage", 0.0},
                         {"availability", summary["valid_fraction"].get<double>()},
                         {"maps", static_cast<double>(summary["num_maps"].get<int>())},
-                        {"time_x_video", time_x_video}};
+                        {"time_x_video", time_x_video},
+                        {"peak_rss_mb", peak_rss_mb}};
       result.note = std::to_string(reference.poses.size()) + " poses with a reference: no error score";
       result.ok = true;
       return result;
@@ -129,7 +131,8 @@ EntryResult RunEntry(const std::string& self, const BenchEntry& entry, const fs:
                       {"availability", summary["valid_fraction"].get<double>()},
                       {"maps", static_cast<double>(report.maps.size())},
                       {"rpe_1s_mm", primary.rpe_1s_trans_mm},
-                      {"time_x_video", time_x_video}};
+                      {"time_x_video", time_x_video},
+                      {"peak_rss_mb", peak_rss_mb}};
     result.ok = true;
   } catch (const std::exception& error) {
     result.error = error.what();
@@ -149,7 +152,7 @@ std::vector<std::string> Regressions(const BenchEntry& entry, const EntryResult&
     const double b = base[metric].get<double>(), v = result.metrics.at(metric);
     bool worse = false;
     if (metric == "primary_coverage" || metric == "availability") worse = v < b - tolerance;
-    else if (metric == "time_x_video") worse = v > b * (1.0 + tolerance);
+    else if (metric == "time_x_video" || metric == "peak_rss_mb") worse = v > b * (1.0 + tolerance);
     else worse = v > b + tolerance;
     if (worse) {
       char text[256];
@@ -170,7 +173,7 @@ std::string Cell(const EntryResult& r, const char* metric, const char* format) {
 
 std::string MarkdownReport(const std::vector<EntryResult>& results, const nlohmann::json& baseline) {
   std::string md = "| recording | mode | SE(3) ATE mm / primary coverage | Sim(3) ATE mm (scale) | availability | maps | "
-                   "RPE 1 s mm | time × video | ATE vs baseline |\n|---|---|---|---|---|---|---|---|---|\n";
+                   "RPE 1 s mm | time × video | peak RSS MiB | ATE vs baseline |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EntryResult& r : results) {
     std::string versus = "—";
     if (r.ok && baseline.contains(r.name) && baseline[r.name].contains("se3_ate_mm")) {
@@ -183,7 +186,7 @@ std::string MarkdownReport(const std::vector<EntryResult>& results, const nlohma
           (r.note.empty() ? "" : " (" + r.note + ")") +
           " | " + Cell(r, "sim3_ate_mm", "%.2f") + " (" + Cell(r, "sim3_scale", "%.4f") + ") | " +
           Cell(r, "availability", "%.3f") + " | " + Cell(r, "maps", "%.0f") + " | " + Cell(r, "rpe_1s_mm", "%.2f") +
-          " | " + Cell(r, "time_x_video", "%.2f") + " | " + versus + " |\n";
+          " | " + Cell(r, "time_x_video", "%.2f") + " | " + Cell(r, "peak_rss_mb", "%.0f") + " | " + versus + " |\n";
   }
   return md;
 }

@@ -20,7 +20,7 @@ namespace {
 // The metrics a tolerance may name (bench_command.cc computes them).
 const std::set<std::string>& Metrics() {
   static const std::set<std::string> names = {"se3_ate_mm", "primary_coverage", "sim3_ate_mm", "availability",
-                                              "rpe_1s_mm",  "maps",             "time_x_video"};
+                                              "rpe_1s_mm",  "maps",             "time_x_video", "peak_rss_mb"};
   return names;
 }
 

@@ -1,5 +1,7 @@
 #include "monotag/output/run_output.h"
 
+#include <sys/resource.h>
+
 #include <cstdio>
 #include <filesystem>
 
@@ -92,7 +94,12 @@ void RunOutput::WritePoseFeatures(const std::vector<TrackedFrame>& frames) {
 }
 
 void RunOutput::WriteSummary(const nlohmann::json& summary) {
-  WriteFileAtomically(path() + "/summary.json", Dump(summary));
+  // The process's peak resident memory so far (the run is done but for these writes): like
+  // the timings, measured, not part of the run's results.
+  nlohmann::json with_memory = summary;
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) == 0) with_memory["peak_rss_mb"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  WriteFileAtomically(path() + "/summary.json", Dump(with_memory));
 }
 
 nlohmann::json BuiltByJson() { return {{"version", Version()}, {"revision", GitRevision()}}; }
