@@ -249,6 +249,28 @@ JointPoseResult RefinePoseWithMarkers(const Camera& camera, const Map& map, cons
 
 namespace {
 
+// The largest distance between two camera centres.
+double Baseline(const std::vector<Eigen::Vector3d>& centres) {
+  double baseline = 0.0;
+  for (const Eigen::Vector3d& a : centres)
+    for (const Eigen::Vector3d& b : centres) baseline = std::max(baseline, (a - b).norm());
+  return baseline;
+}
+
+// A marker's single-view estimates: the mean of their positions and the one nearest it.
+struct EstimateCentre {
+  Eigen::Vector3d mean;
+  size_t nearest;
+};
+EstimateCentre MeanAndNearest(const std::vector<Rigid3d>& estimates) {
+  EstimateCentre centre{Eigen::Vector3d::Zero(), 0};
+  for (const Rigid3d& e : estimates) centre.mean += e.translation / static_cast<double>(estimates.size());
+  for (size_t i = 1; i < estimates.size(); ++i)
+    if ((estimates[i].translation - centre.mean).norm() < (estimates[centre.nearest].translation - centre.mean).norm())
+      centre.nearest = i;
+  return centre;
+}
+
 bool IsRegistered(const Map& map, int id) {
   const auto it = map.markers().find(id);
   return it != map.markers().end() && it->second.registered;
@@ -289,12 +311,8 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
   };
   for (const auto& [id, estimates] : starts) {
     // The estimate nearest the mean position starts it, at the mean position.
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const Rigid3d& e : estimates) mean += e.translation / static_cast<double>(estimates.size());
-    const Rigid3d* nearest = &estimates[0];
-    for (const Rigid3d& e : estimates)
-      if ((e.translation - mean).norm() < (nearest->translation - mean).norm()) nearest = &e;
-    add_marker(id, Rigid3d(nearest->rotation, mean), map->markers().at(id).side_m, false);
+    const EstimateCentre centre = MeanAndNearest(estimates);
+    add_marker(id, Rigid3d(estimates[centre.nearest].rotation, centre.mean), map->markers().at(id).side_m, false);
   }
   std::vector<std::pair<KeyFrameId, const KeyFrameMarker*>> observed;  // per marker observation
   for (size_t k = 0; k < keyframes.size(); ++k) {
@@ -347,9 +365,7 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
         side_views.push_back(
             {centre, (camera_from_world.Inverse() * observed[i].second->camera_from_marker[0]).translation - centre});
     }
-    double baseline = 0.0;
-    for (const Eigen::Vector3d& a : centres)
-      for (const Eigen::Vector3d& b : centres) baseline = std::max(baseline, (a - b).norm());
+    const double baseline = Baseline(centres);
     if (!explained || static_cast<int>(centres.size()) < options.registration_min_keyframes ||
         baseline < options.registration_min_baseline_m)
       continue;
@@ -405,12 +421,13 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
     if (awaiting.count(id) || found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes)
       continue;
     const std::vector<Estimate>& list = found->second;
-    double baseline = 0.0;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const Estimate& a : list) {
-      mean += a.world_from_marker.translation / static_cast<double>(list.size());
-      for (const Estimate& b : list) baseline = std::max(baseline, (a.centre - b.centre).norm());
+    std::vector<Eigen::Vector3d> centres;
+    std::vector<Rigid3d> placed;
+    for (const Estimate& e : list) {
+      centres.push_back(e.centre);
+      placed.push_back(e.world_from_marker);
     }
+    const double baseline = Baseline(centres);
     if (baseline < options.registration_min_baseline_m) continue;
     // Its views at the declared side against the map's scale: a side typed wrong in
     // markers.json would otherwise enter the factor graph and bend the map to fit it.
@@ -424,11 +441,9 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
       continue;
     }
     // The estimate nearest the mean is the representative; all must agree with it.
-    const Estimate* representative = &list[0];
-    for (const Estimate& e : list)
-      if ((e.world_from_marker.translation - mean).norm() <
-          (representative->world_from_marker.translation - mean).norm())
-        representative = &e;
+    const EstimateCentre centre = MeanAndNearest(placed);
+    const Eigen::Vector3d& mean = centre.mean;
+    const Estimate* representative = &list[centre.nearest];
     bool agree = true;
     for (const Estimate& e : list) {
       const double allowed = options.registration_max_disagreement_m + 0.03 * e.distance_m;
