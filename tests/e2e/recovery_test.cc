@@ -4,6 +4,8 @@
 // without a pose.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "e2e_support.h"
 #include "monotag/core/alignment.h"
 #include "monotag/core/json_geometry.h"
@@ -194,6 +196,58 @@ TEST(Recovery, FramesBesideABlackStretchThatForwardTrackingMissedAreRecovered) {
   for (const auto& [e, r] : recovered) EXPECT_LT(((*ref_from_est) * e - r).norm(), 0.01);
   const nlohmann::json summary = e2e::ReadJson(out / "summary.json");
   EXPECT_EQ(summary["recovered_frames"]["short-gap-pnp"].get<size_t>(), recovered.size());
+}
+
+// room_walk's first 260 frames (848x480): a turn at 190 deg/s towards a bare wall loses
+// tracking, a new map started there never becomes metric and is lost again when the
+// camera turns back, where the metric map resumes. The arbitrary-scale island does not
+// split the gap: with recovery its frames and those around it are posed in the metric map
+// (short-gap-pnp), no other record changes, and every recovered pose is as near the truth
+// (SE(3) alignment of the frames posed as they came) as the map structure it rests on
+// allows: the forward frames that made the far wall's points, 1.5 s later, miss by up to
+// 4.6 cm; recovered ones by at most 4 cm, 3 cm RMS.
+TEST(Recovery, AnArbitraryScaleIslandInAGapIsPosedInTheMetricMap) {
+  const fs::path rec = Temp("room_walk");
+  e2e::MakeSharedFixture(rec / "recording.json", [&] {
+    EXPECT_EQ(Monotag("synth --scenario room_walk --frames 260 --out " + rec.string() + " --force"), 0);
+  });
+  const fs::path with = Temp("room_walk_with"), without = Temp("room_walk_without");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + with.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --set recovery.enabled=false --out " + without.string() + " --force"), 0);
+  const std::vector<std::string> with_lines = Lines(with / "frames.jsonl"), without_lines = Lines(without / "frames.jsonl");
+  ASSERT_EQ(with_lines.size(), without_lines.size());
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  std::vector<Eigen::Vector3d> forward_est, forward_ref;
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> recovered;  // estimate, truth
+  int island = 0;
+  for (size_t i = 0; i < with_lines.size(); ++i) {
+    const nlohmann::json camera = nlohmann::json::parse(with_lines[i])["camera"];
+    const nlohmann::json before = nlohmann::json::parse(without_lines[i])["camera"];
+    if (camera["recovered"].is_null() || camera["recovered"]["method"] != "short-gap-pnp") {
+      EXPECT_EQ(with_lines[i], without_lines[i]) << "frame " << i;
+      if (camera["valid"].get<bool>() && camera["recovered"].is_null()) {
+        forward_est.push_back(PoseFromJson(camera["world_from_camera"], "est").translation);
+        forward_ref.push_back(truth[i].world_from_body.translation);
+      }
+      continue;
+    }
+    EXPECT_FALSE(before["valid"].get<bool>()) << "frame " << i;
+    EXPECT_EQ(camera["metric_state"], "metric");
+    island += before["reason"] == "map_not_metric" && before["map_id"] != camera["map_id"];
+    recovered.push_back({PoseFromJson(camera["world_from_camera"], "est").translation, truth[i].world_from_body.translation});
+  }
+  EXPECT_GE(island, 2) << "frames of the arbitrary-scale island posed in the metric map";
+  ASSERT_GE(recovered.size(), 15u);
+  const auto ref_from_est = AlignUmeyama(forward_est, forward_ref, /*estimate_scale=*/false);
+  ASSERT_TRUE(ref_from_est.has_value());
+  double worst = 0.0, sum_squared = 0.0;
+  for (const auto& [e, r] : recovered) {
+    const double error = ((*ref_from_est) * e - r).norm();
+    worst = std::max(worst, error);
+    sum_squared += error * error;
+  }
+  EXPECT_LT(worst, 0.04);
+  EXPECT_LT(std::sqrt(sum_squared / static_cast<double>(recovered.size())), 0.03);
 }
 
 }  // namespace

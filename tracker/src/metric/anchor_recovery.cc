@@ -65,6 +65,7 @@ void MonocularTracker::RecoverFromAnchors() {
     if (span_start < 0) span_start = static_cast<int>(i), span_map = best_map;
     Map& map = *atlas_.maps()[best_map];
     const KeyFrameId reference = NearestKeyFrame(map, t.frame);
+    if (t.map >= 0) atlas_.maps()[t.map]->RemoveFrameAnchor(FrameId(t.frame));
     map.SetFrameAnchor(FrameId(t.frame),
                        {reference, best->camera_from_world * map.keyframe(reference).camera_from_world.Inverse()});
     t.map = best_map;

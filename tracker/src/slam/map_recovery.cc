@@ -2,7 +2,9 @@
 // forward pass could not localise, before its first localisation (prefix) or in a short gap
 // between localised frames of one map, are localised in the final map by ORB matching and
 // PnP against its keyframes, under gates on inliers, reprojection RMS and the spread of the
-// inliers over the image. The pass reads the Atlas without changing its structure: no
+// inliers over the image. When metric poses are wanted, a frame posed only in a map that
+// has no metric scale counts as not localised: the metric map may pose it from its own
+// features (it then leaves the arbitrary-scale map). The pass reads the Atlas without changing its structure: no
 // keyframe, point or forward-tracked pose moves; maps are never connected by it; nothing is
 // interpolated: each pose rests on its own frame's features.
 
@@ -11,6 +13,8 @@
 #include <algorithm>
 #include <array>
 #include <cstdlib>
+#include <map>
+#include <optional>
 #include <set>
 
 #include "slam/tracker_parts.h"
@@ -43,13 +47,18 @@ std::vector<KeyFrameId> KeyFramesNearInTime(const Map& map, int64_t frame, int c
 
 }  // namespace
 
+bool MonocularTracker::LocalisedForRecovery(int map_index, bool metric) const {
+  return map_index >= 0 && (metric || !options_.metric.enabled);
+}
+
 void MonocularTracker::HoldForRecovery(const PreparedFrame& current, const TrackedFrame& record) {
   const RecoveryOptions& o = options_.recovery;
   if (!o.enabled) return;
   const size_t index = frames_.size() - 1;
-  if (record.map >= 0) {
-    if (!last_localised_) first_forward_localised_ = index;
-    last_localised_ = index;
+  const bool posed = record.map >= 0;
+  if (posed && !first_posed_) first_posed_ = index;
+  if (LocalisedForRecovery(record.map, record.metric_at_capture)) {
+    last_localised_ = last_posed_ = index;
     return;
   }
   if (!last_localised_) {
@@ -57,121 +66,169 @@ void MonocularTracker::HoldForRecovery(const PreparedFrame& current, const Track
     held_features_[index] = current.features;
     while (current.timestamp_ns - frames_[held_features_.begin()->first].timestamp_ns > SecondsToNs(o.prefix_max_s))
       held_features_.erase(held_features_.begin());
+    if (posed) last_posed_ = index;
     return;
   }
-  if (current.timestamp_ns - frames_[*last_localised_].timestamp_ns > SecondsToNs(o.short_gap_max_s)) {
-    // Not a short gap: what it held goes.
-    held_features_.erase(held_features_.upper_bound(*last_localised_), held_features_.end());
+  // A gap may also end at a frame posed at an arbitrary scale (its map may become metric);
+  // without one within short_gap_max_s it is not short, and what it held goes.
+  if (!posed && current.timestamp_ns - frames_[*last_posed_].timestamp_ns > SecondsToNs(o.short_gap_max_s)) {
+    held_features_.erase(held_features_.upper_bound(*last_posed_), held_features_.end());
     return;
   }
-  held_features_[index] = current.features;
+  if (posed) last_posed_ = index;
+  // Only frames that a short gap after the last localised frame may hold.
+  if (current.timestamp_ns - frames_[*last_localised_].timestamp_ns <= SecondsToNs(o.short_gap_max_s))
+    held_features_[index] = current.features;
 }
 
 void MonocularTracker::RecoverFromMap() {
   const RecoveryOptions& o = options_.recovery;
-  // Without a frame localised as it came there is no prefix to speak of (the anchor pass
-  // may still have posed some): nothing to recover from.
-  if (!o.enabled || held_features_.empty() || !first_forward_localised_) return;
+  if (!o.enabled || held_features_.empty()) return;
   const TimestampNs end_ns = frames_.back().timestamp_ns;
   std::vector<size_t> localised;  // after every correction and the anchor pass
+  const auto localised_in_final_map = [&](const TrackedFrame& f) {
+    return f.map >= 0 && !atlas_.maps()[f.map]->empty() && LocalisedForRecovery(f.map, atlas_.maps()[f.map]->metric());
+  };
   for (size_t i = 0; i < frames_.size(); ++i)
-    if (frames_[i].map >= 0 && !atlas_.maps()[frames_[i].map]->empty()) localised.push_back(i);
-  if (localised.empty()) return;
+    if (localised_in_final_map(frames_[i])) localised.push_back(i);
+  // The prefix ends at the first frame localised as it came or after (a two-view start
+  // poses its reference frame only later, the anchor pass some others); without one there
+  // is no prefix to speak of, and nothing to recover from.
+  if (!first_posed_) return;
+  const auto first_forward = std::find_if(localised.begin(), localised.end(),
+                                          [&](size_t i) { return i >= *first_posed_ && !frames_[i].recovered; });
+  if (first_forward == localised.end()) return;
 
-  struct Span {
-    size_t first = 0, last = 0;
+  // Where a frame may be recovered: the map, the method, and the frames whose nearest
+  // keyframes are tried first.
+  struct Target {
     int map = -1;
     std::string method;
-    int min_inliers = 0;
-  };
-  std::optional<Span> span;
-  const auto close_span = [&] {
-    if (!span) return;
-    const TrackedFrame& first = frames_[span->first];
-    Emit(EventType::kRecovery, first.frame, first.timestamp_ns, span->map,
-         span->method + ": frames " + std::to_string(first.frame) + " to " + std::to_string(frames_[span->last].frame) +
-             " localised in the final map by ORB matching and PnP, at least " + std::to_string(span->min_inliers) +
-             " inliers");
-    span.reset();
-  };
-
-  for (auto& [index, features] : held_features_) {
-    TrackedFrame& t = frames_[index];
-    if (t.map >= 0) continue;  // posed by the anchor pass
-    const auto next = std::upper_bound(localised.begin(), localised.end(), index);
-    std::string method;
-    int map_index = -1;
     std::vector<int64_t> neighbours;
-    if (index < *first_forward_localised_) {
+  };
+  const auto target_of = [&](size_t index) -> std::optional<Target> {
+    const TrackedFrame& t = frames_[index];
+    if (index < *first_forward) {
       // Before the first frame localised as it came (a two-view start poses its reference
       // frame only later): the prefix, recovered into the map that frame started.
-      const TrackedFrame& first = frames_[*first_forward_localised_];
-      if (first.map < 0 || first.timestamp_ns - t.timestamp_ns > SecondsToNs(o.prefix_max_s)) continue;
-      method = "prefix-pnp";
-      map_index = first.map;
-      neighbours = {first.frame};
-    } else if (next == localised.begin()) {
-      continue;
-    } else {
-      const size_t before = *(next - 1);
-      if (next == localised.end() || frames_[before].map != frames_[*next].map ||
-          frames_[*next].timestamp_ns - frames_[before].timestamp_ns > SecondsToNs(o.short_gap_max_s))
-        continue;  // open-ended, across maps (never connected by this pass), or not short
-      method = "short-gap-pnp";
-      map_index = frames_[*next].map;
-      neighbours = {frames_[before].frame, frames_[*next].frame};
+      const TrackedFrame& first = frames_[*first_forward];
+      if (first.map < 0 || first.timestamp_ns - t.timestamp_ns > SecondsToNs(o.prefix_max_s)) return std::nullopt;
+      return Target{first.map, "prefix-pnp", {first.frame}};
     }
-    const Map& map = *atlas_.maps()[map_index];
-    std::vector<KeyFrameId> candidates;
-    for (const int64_t neighbour : neighbours)
-      for (const KeyFrameId id : KeyFramesNearInTime(map, neighbour, options_.relocalization_keyframes))
-        if (std::find(candidates.begin(), candidates.end(), id) == candidates.end()) candidates.push_back(id);
-    if (const auto place = place_index_.find(static_cast<int>(map.id().value())); place != place_index_.end()) {
-      std::vector<std::pair<double, KeyFrameId>> places;
-      for (const auto& [k, score] : place->second.Scores(features.descriptors))
-        if (map.HasKeyFrame(k) && std::find(candidates.begin(), candidates.end(), k) == candidates.end())
-          places.push_back({score, k});
-      std::stable_sort(places.begin(), places.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-      for (size_t i = 0; i < places.size() && static_cast<int>(i) < options_.relocalization_places; ++i)
-        candidates.push_back(places[i].second);
-    }
+    const auto next = std::upper_bound(localised.begin(), localised.end(), index);
+    if (next == localised.begin() || next == localised.end()) return std::nullopt;  // open-ended
+    const size_t before = *(next - 1);
+    // Across maps (never connected by this pass), or not short.
+    if (frames_[before].map != frames_[*next].map ||
+        frames_[*next].timestamp_ns - frames_[before].timestamp_ns > SecondsToNs(o.short_gap_max_s))
+      return std::nullopt;
+    return Target{frames_[*next].map, "short-gap-pnp", {frames_[before].frame, frames_[*next].frame}};
+  };
 
+  std::map<size_t, KeyFrameId> recovered_on;  // frames recovered here -> keyframe their pose hangs on
+  std::set<size_t> found_by_search;            // ... of them, those matched against whole keyframes
+  // The recovery gates; a pose that passes them is the frame's.
+  const auto accept = [&](size_t index, const Target& target, const PreparedFrame& frame,
+                          const FrameTrackingResult& result, KeyFrameId reference, bool by_search) {
+    const Map& map = *atlas_.maps()[target.map];
+    if (!result.ok || result.inliers < o.min_inliers || OccupiedCells(camera_, frame.features, result) < o.min_grid_cells)
+      return false;
+    TrackedFrame& t = frames_[index];
+    TrackedFrame support = t;
+    SetSupport(map, frame, result.inlier_matches, result.camera_from_world, &support);
+    if (!(support.rms_px <= o.max_rms_px)) return false;
+    // Every inlier in front of the camera.
+    for (const auto& [keypoint, point] : result.inlier_matches)
+      if ((result.camera_from_world * map.map_point(point).position_world).z() <= 0.0) return false;
+
+    if (t.map >= 0) atlas_.maps()[t.map]->RemoveFrameAnchor(FrameId(t.frame));
+    atlas_.maps()[target.map]->SetFrameAnchor(
+        FrameId(t.frame), {reference, result.camera_from_world * map.keyframe(reference).camera_from_world.Inverse()});
+    t = support;
+    t.map = target.map;
+    t.reason = "ok";
+    t.source = "orb";
+    t.inliers = result.inliers;
+    t.metric_at_capture = map.metric();  // posed in the final map directly, never at another scale
+    t.recovered = FrameRecovery{target.method, result.inliers, t.rms_px, NsToSeconds(end_ns - t.timestamp_ns)};
+    recovered_on[index] = reference;
+    if (by_search) found_by_search.insert(index);
+    return true;
+  };
+  // A neighbouring frame's pose in the target map guides the search as the forward
+  // tracker's motion model does (projection of the local map around the keyframe its pose
+  // hangs on, pose-only refinement): a frame next to a tracked one, or to one matched
+  // against whole keyframes, is found where that matching missed it. Never from a pose
+  // found this way (a chain of such steps drifts off as its matches thin out); the pose
+  // rests on this frame's own matches alone.
+  const auto track_from = [&](size_t index, size_t neighbour, const Target& target, const PreparedFrame& frame) {
+    const TrackedFrame& n = frames_[neighbour];
+    const Map& map = *atlas_.maps()[target.map];
+    const bool anchored = found_by_search.count(neighbour) || (localised_in_final_map(n) && !recovered_on.count(neighbour));
+    if (n.map != target.map || !anchored) return false;
+    const std::optional<Rigid3d> predicted = CameraFromWorld(n);
+    if (!predicted) return false;
+    const KeyFrameId reference = recovered_on.count(neighbour) ? recovered_on.at(neighbour)
+                                                                : KeyFramesNearInTime(map, n.frame, 1).front();
+    const FrameTrackingResult result = TrackFrame(camera_, map, LocalPointsAround(map, reference), frame.features,
+                                                  *predicted, options_.tracking);
+    return accept(index, target, frame, result, reference, false);
+  };
+
+  const auto recover = [&](size_t index, OrbFeatures& features, bool search_keyframes, std::optional<size_t> neighbour) {
+    const TrackedFrame& t = frames_[index];
+    if (localised_in_final_map(t)) return;  // posed by the anchor pass, or metric since, or here
+    const std::optional<Target> target = target_of(index);
+    if (!target) return;
+    const Map& map = *atlas_.maps()[target->map];
     PreparedFrame frame;
     frame.frame = t.frame;
     frame.timestamp_ns = t.timestamp_ns;
     frame.features = std::move(features);
-    for (const KeyFrameId candidate : candidates) {
-      const FrameTrackingResult result = RelocalizeAgainst(map, frame, candidate);
-      if (!result.ok || result.inliers < o.min_inliers || OccupiedCells(camera_, frame.features, result) < o.min_grid_cells)
-        continue;
-      TrackedFrame support = t;
-      SetSupport(map, frame, result.inlier_matches, result.camera_from_world, &support);
-      if (!(support.rms_px <= o.max_rms_px)) continue;
-      // Every inlier in front of the camera.
-      bool in_front = true;
-      for (const auto& [keypoint, point] : result.inlier_matches)
-        in_front = in_front && (result.camera_from_world * map.map_point(point).position_world).z() > 0.0;
-      if (!in_front) continue;
-
-      Map& mutable_map = *atlas_.maps()[map_index];
-      mutable_map.SetFrameAnchor(FrameId(t.frame),
-                                 {candidate, result.camera_from_world * map.keyframe(candidate).camera_from_world.Inverse()});
-      t = support;
-      t.map = map_index;
-      t.reason = "ok";
-      t.source = "orb";
-      t.inliers = result.inliers;
-      t.metric_at_capture = map.metric();  // posed in the final map directly, never at another scale
-      t.recovered = FrameRecovery{method, result.inliers, t.rms_px, NsToSeconds(end_ns - t.timestamp_ns)};
-      if (span && (span->map != map_index || span->method != method || index != span->last + 1)) close_span();
-      if (!span) span = Span{index, index, map_index, method, result.inliers};
-      span->last = index;
-      span->min_inliers = std::min(span->min_inliers, result.inliers);
-      break;
+    bool done = false;
+    if (search_keyframes) {
+      std::vector<KeyFrameId> candidates;
+      for (const int64_t n : target->neighbours)
+        for (const KeyFrameId id : KeyFramesNearInTime(map, n, options_.relocalization_keyframes))
+          if (std::find(candidates.begin(), candidates.end(), id) == candidates.end()) candidates.push_back(id);
+      if (const auto place = place_index_.find(static_cast<int>(map.id().value())); place != place_index_.end()) {
+        std::vector<std::pair<double, KeyFrameId>> places;
+        for (const auto& [k, score] : place->second.Scores(frame.features.descriptors))
+          if (map.HasKeyFrame(k) && std::find(candidates.begin(), candidates.end(), k) == candidates.end())
+            places.push_back({score, k});
+        std::stable_sort(places.begin(), places.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+        for (size_t i = 0; i < places.size() && static_cast<int>(i) < options_.relocalization_places; ++i)
+          candidates.push_back(places[i].second);
+      }
+      for (const KeyFrameId candidate : candidates)
+        if ((done = accept(index, *target, frame, RelocalizeAgainst(map, frame, candidate), candidate, true))) break;
     }
-  }
-  close_span();
+    if (!done && neighbour && *neighbour < frames_.size()) track_from(index, *neighbour, *target, frame);
+    features = std::move(frame.features);
+  };
+  // Forward, each frame after the previous one; then backward, the frames before a pose.
+  for (auto& [index, features] : held_features_)
+    recover(index, features, true, index > 0 ? std::optional<size_t>(index - 1) : std::nullopt);
+  for (auto it = held_features_.rbegin(); it != held_features_.rend(); ++it)
+    recover(it->first, it->second, false, it->first + 1);
   held_features_.clear();
+
+  // A recovery event per span of consecutive frames recovered into one map by one method.
+  for (auto it = recovered_on.begin(); it != recovered_on.end();) {
+    const TrackedFrame& first = frames_[it->first];
+    size_t last = it->first;
+    int min_inliers = first.inliers;
+    for (++it; it != recovered_on.end() && it->first == last + 1 && frames_[it->first].map == first.map &&
+               frames_[it->first].recovered->method == first.recovered->method;
+         ++it) {
+      last = it->first;
+      min_inliers = std::min(min_inliers, frames_[last].inliers);
+    }
+    Emit(EventType::kRecovery, first.frame, first.timestamp_ns, first.map,
+         first.recovered->method + ": frames " + std::to_string(first.frame) + " to " +
+             std::to_string(frames_[last].frame) + " localised in the final map by ORB matching and PnP, at least " +
+             std::to_string(min_inliers) + " inliers");
+  }
 }
 
 }  // namespace monotag

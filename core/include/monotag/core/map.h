@@ -168,6 +168,7 @@ class Map {
   void ScaleFrameAnchors(KeyFrameId reference, double factor);
 
   void SetFrameAnchor(FrameId frame, const FrameAnchor& anchor) { frame_anchors_[frame] = anchor; }
+  void RemoveFrameAnchor(FrameId frame) { frame_anchors_.erase(frame); }
   std::optional<Rigid3d> FrameCameraFromWorld(FrameId frame) const;
   // Keyframes from `keyframe` on hold a scale an interval closure contradicted beyond
   // correction: the frames anchored to them have no metric pose.

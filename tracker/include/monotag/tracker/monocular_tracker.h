@@ -116,6 +116,8 @@ class MonocularTracker {
   // Retrospective recovery (slam/map_recovery.cc): features of frames without a pose are
   // held while they may still be recovered; the final pass localises them in the final map.
   void HoldForRecovery(const PreparedFrame& current, const TrackedFrame& record);
+  // Whether a frame in map `map_index` counts as localised for recovery.
+  bool LocalisedForRecovery(int map_index, bool metric) const;
   void RecoverFromMap();
   void Emit(EventType type, const PreparedFrame& at, int map_index, std::string detail);
   void Emit(EventType type, int64_t frame, TimestampNs timestamp_ns, int map_index, std::string detail);
@@ -195,8 +197,9 @@ class MonocularTracker {
   std::map<int, std::unique_ptr<LoopConsistency>> loop_consistency_;  // per map
   std::vector<TrackedFrame> frames_;
   std::map<size_t, OrbFeatures> held_features_;  // index in frames_ -> features, for recovery
-  std::optional<size_t> last_localised_;          // index in frames_ of the last frame with a pose
-  std::optional<size_t> first_forward_localised_;  // ... of the first frame posed as it came
+  std::optional<size_t> last_localised_;  // index in frames_ of the last frame localised (LocalisedForRecovery)
+  std::optional<size_t> last_posed_;      // ... of the last frame with a pose in any map
+  std::optional<size_t> first_posed_;     // ... of the first frame posed as it came, in any map
   std::vector<MapEvent> events_;
   StageTimings timings_;
   int loaded_maps_ = 0;

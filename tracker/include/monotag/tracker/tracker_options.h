@@ -261,7 +261,7 @@ void DeclareFields(V& v, MetricOptions& o) {
 struct RecoveryOptions {
   bool enabled = true;
   double prefix_max_s = 10.0;    // prefix frames at most this long before the first localisation
-  double short_gap_max_s = 1.0;  // a gap between localised frames of one map this long at most
+  double short_gap_max_s = 1.5;  // a gap between localised frames of one map this long at most
   int min_inliers = 30;
   double max_rms_px = 3.0;
   int min_grid_cells = 4;  // inliers spread over at least this many cells of a 4x4 image grid
