@@ -1,10 +1,12 @@
 // End to end: `monotag run` in mode full (marker-aided metric SLAM) on rendered recordings.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <set>
+
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
@@ -344,6 +346,18 @@ TEST(FullRun, RealArucoVideoMarkerMapMatchesTheMarkerOnlyOne) {
               report.maps[0].ate_max_m * 1000);
   EXPECT_GE(summary["valid_frames"].get<double>(), 0.95 * summary["frames"].get<double>());
   EXPECT_LE(report.maps[0].ate_rmse_m, 0.01);
+  // Every frame mode markers publishes, mode full publishes too (frame 139: its anchors'
+  // corners in the full layout at 3.2 px RMS until the one 5.3 px off left the solve).
+  std::set<int> published_full;
+  for (const auto& r : ReadLines(full / "frames.jsonl"))
+    if (r["camera"]["valid"].get<bool>()) published_full.insert(r["frame"].get<int>());
+  int published_markers = 0;
+  for (const auto& r : ReadLines(markers / "frames.jsonl")) {
+    if (!r["camera"]["valid"].get<bool>()) continue;
+    ++published_markers;
+    EXPECT_TRUE(published_full.count(r["frame"].get<int>())) << "frame " << r["frame"] << " published by markers only";
+  }
+  EXPECT_GT(published_markers, 130);
 }
 
 // room_loop walks around a room and comes back to the desk with the anchors: with place

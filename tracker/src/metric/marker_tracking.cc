@@ -171,12 +171,30 @@ MarkerPose PoseFromMarkers(const Camera& camera, const Map& map, const std::vect
     if (!(rms <= 2.0 * options.max_marker_rms_px)) excluded.push_back(m->id);
   }
   JointBundleProblem problem;
-  problem.camera_from_world = {*best_start};
-  problem.camera_fixed = {false};
+  JointBundleSummary summary;
   std::vector<int> ids;
-  AddFixedAnchors(map, markers, excluded, &problem, &ids);
-  const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 20));
-  const double rms = FullWeightRms(problem, summary).first;
+  double rms = std::numeric_limits<double>::infinity();
+  for (;;) {
+    problem = JointBundleProblem();
+    problem.camera_from_world = {*best_start};
+    problem.camera_fixed = {false};
+    ids.clear();
+    AddFixedAnchors(map, markers, excluded, &problem, &ids);
+    summary = SolveJointBundle(camera, &problem, JointOptions(options, 20));
+    rms = FullWeightRms(problem, summary).first;
+    if (!summary.usable || !std::isfinite(rms) || rms <= options.max_marker_rms_px) break;
+    // Above the limit: an anchor far off at the refined pose leaves the solve too, as one
+    // far off at the start did (the worst first; at least two anchors stay).
+    int worst = -1, full_weight = 0;
+    double worst_rms = 2.0 * options.max_marker_rms_px;
+    for (size_t i = 0; i < ids.size(); ++i) {
+      if (problem.marker_observations[i].weight < 1.0) continue;
+      ++full_weight;
+      if (summary.marker_rms_px[i] > worst_rms) worst_rms = summary.marker_rms_px[i], worst = static_cast<int>(i);
+    }
+    if (worst < 0 || full_weight < 3) break;
+    excluded.push_back(ids[worst]);
+  }
   if (!summary.usable || !std::isfinite(rms)) {
     result.reason = "marker_rms";
     return result;
