@@ -1,12 +1,13 @@
 // Retrospective recovery (section `recovery`): after the final optimisation, frames that the
 // forward pass could not localise, before its first localisation (prefix) or in a short gap
 // between localised frames of one map, are localised in the final map by ORB matching and
-// PnP against its keyframes, under gates on inliers, reprojection RMS and the spread of the
-// inliers over the image. When metric poses are wanted, a frame posed only in a map that
-// has no metric scale counts as not localised: the metric map may pose it from its own
-// features (it then leaves the arbitrary-scale map). The pass reads the Atlas without changing its structure: no
-// keyframe, point or forward-tracked pose moves; maps are never connected by it; nothing is
-// interpolated: each pose rests on its own frame's features.
+// PnP against its keyframes, or tracked from a neighbour's pose when that misses, under
+// gates on inliers, reprojection RMS and the spread of the inliers over the image. When
+// metric poses are wanted, a frame posed only in a map without metric scale counts as not
+// localised: the metric map may pose it from its own features (it then leaves the other
+// map). The pass reads the Atlas without changing its structure: no keyframe, point or
+// forward-tracked pose moves; maps are never connected by it; nothing is interpolated: each
+// pose rests on its own frame's features.
 
 #include "monotag/tracker/monocular_tracker.h"
 
@@ -62,11 +63,16 @@ void MonocularTracker::HoldForRecovery(const PreparedFrame& current, const Track
     return;
   }
   if (!last_localised_) {
-    // Prefix: only its last prefix_max_s can be recovered, wherever it ends.
+    // Prefix: only its last prefix_max_s can be recovered, wherever it ends. Frames posed at
+    // an arbitrary scale are not held there: a run whose maps never become metric would
+    // hold seconds of features for nothing (no_markers in mode full: +51 MB).
+    if (posed) {
+      last_posed_ = index;
+      return;
+    }
     held_features_[index] = current.features;
     while (current.timestamp_ns - frames_[held_features_.begin()->first].timestamp_ns > SecondsToNs(o.prefix_max_s))
       held_features_.erase(held_features_.begin());
-    if (posed) last_posed_ = index;
     return;
   }
   // A gap may also end at a frame posed at an arbitrary scale (its map may become metric);

@@ -113,8 +113,9 @@ class MonocularTracker {
  private:
   // Every event goes through here (map_events.h lists the types); map -1: no map.
   void RecoverFromAnchors();
-  // Retrospective recovery (slam/map_recovery.cc): features of frames without a pose are
-  // held while they may still be recovered; the final pass localises them in the final map.
+  // Retrospective recovery (slam/map_recovery.cc): features of frames without a pose (or,
+  // when metric poses are wanted, with one at an arbitrary scale) are held while they may
+  // still be recovered; the final pass localises them in the final map.
   void HoldForRecovery(const PreparedFrame& current, const TrackedFrame& record);
   // Whether a frame in map `map_index` counts as localised for recovery.
   bool LocalisedForRecovery(int map_index, bool metric) const;
