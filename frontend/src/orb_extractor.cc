@@ -199,6 +199,8 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
   auto extract_level = [&](int level) {
     const cv::Mat& level_image = pyramid[level];
     const double scale = std::pow(o.scale_factor, first_level + level);
+    const double scale_x = static_cast<double>(gray.width) / level_image.cols;
+    const double scale_y = static_cast<double>(gray.height) / level_image.rows;
     OrbFeatures& out = per_level[level];
     // FAST once per level at the normal threshold; cells left without a corner are searched
     // again at the low threshold (most cells of a textured image need no second pass).
@@ -213,8 +215,8 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
           ky >= level_image.rows - o.edge_threshold)
         return;
       if (mask) {
-        const int mx = std::clamp(static_cast<int>(std::lround(kx * scale)), 0, gray.width - 1);
-        const int my = std::clamp(static_cast<int>(std::lround(ky * scale)), 0, gray.height - 1);
+        const int mx = std::clamp(static_cast<int>(std::lround((kx + 0.5) * scale_x - 0.5)), 0, gray.width - 1);
+        const int my = std::clamp(static_cast<int>(std::lround((ky + 0.5) * scale_y - 0.5)), 0, gray.height - 1);
         if (mask->at(mx, my) == 0) return;
       }
       candidates.push_back({kx, ky, k.response});
@@ -265,8 +267,9 @@ OrbFeatures OrbExtractor::Extract(const Image& gray, const Image* mask, const Ca
       keypoint.octave = first_level + level;
       keypoint.response = c.response;
       keypoint.scale = static_cast<float>(scale);
-      // Level pixel centres map to level-0 pixel centres through the pyramid's scaling.
-      keypoint.pixel = Eigen::Vector2d((c.x + 0.5) * scale - 0.5, (c.y + 0.5) * scale - 0.5);
+      // Level pixel centres map to level-0 pixel centres through the pyramid's scaling: the
+      // level's rounded size, not the nominal factor (chained resizes telescope to it).
+      keypoint.pixel = Eigen::Vector2d((c.x + 0.5) * scale_x - 0.5, (c.y + 0.5) * scale_y - 0.5);
       double turns = keypoint.angle_rad / (2.0 * kPi);
       turns -= std::floor(turns);
       const int* pair = offsets[static_cast<int>(std::lround(turns * kOrientationBins)) % kOrientationBins].data();

@@ -383,9 +383,11 @@ TEST(FullRun, RevisitedAnchorClosesTheLoop) {
 }
 
 // Issue 17, marker_board: a close hand-held camera over 18 unsurveyed 34 mm anchors (radtan
-// k1 -0.42). The map is seeded on one anchor; the others register from a corners-only solve of
-// the keyframes that see them beside registered ones (metric.register_from_marker_poses), not
-// only once the ORB-placed keyframes explain their single-view estimates.
+// k1 -0.42). The map is seeded on one anchor; the others register once the keyframes explain
+// their single-view estimates, or from a corners-only solve of the keyframes that see them
+// beside registered ones (metric.register_from_marker_poses) where single views disagree, as
+// IPPE-ambiguous views of small markers do: with the single-view path refused, the second
+// path alone registers the whole board as well.
 TEST(FullRun, ABoardOfUnsurveyedAnchorsRegistersBesideTheSeed) {
   const fs::path rec = Temp("board_rec");
   ASSERT_EQ(Monotag("synth --scenario marker_board --out " + rec.string() + " --force"), 0);
@@ -435,16 +437,22 @@ TEST(FullRun, ABoardOfUnsurveyedAnchorsRegistersBesideTheSeed) {
     return board;
   };
   const Board board = run("board_out", "");
-  const Board without = run("board_without", "--set metric.register_from_marker_poses=false");
+  const std::string single_views_refused = " --set metric.registration_max_disagreement_deg=0.05";
+  const Board second = run("board_second", single_views_refused);
+  const Board neither = run("board_neither", single_views_refused + " --set metric.register_from_marker_poses=false");
   std::printf("marker_board full: %d of %d frames with a marker, SE(3) ATE %.2f mm, %zu anchors registered, "
-              "layout RMS %.3f mm (without the corners-only registration: %zu anchors, %.2f mm)\n",
+              "layout RMS %.3f mm; corners-only path alone: %zu anchors, %.2f mm, layout %.3f mm; neither: %zu\n",
               board.frames, board.with_marker, board.ate_m * 1000, board.registered.size(),
-              board.layout_rms_m * 1000, without.registered.size(), without.ate_m * 1000);
+              board.layout_rms_m * 1000, second.registered.size(), second.ate_m * 1000,
+              second.layout_rms_m * 1000, neither.registered.size());
   EXPECT_GE(board.frames, 0.98 * board.with_marker);
   EXPECT_LE(board.ate_m, 0.002);
   EXPECT_EQ(board.registered.size(), true_centres.size());
   EXPECT_LE(board.layout_rms_m, 0.001);
-  EXPECT_LT(without.registered.size(), true_centres.size() / 2);  // the path this test is about
+  EXPECT_EQ(second.registered.size(), true_centres.size());
+  EXPECT_LE(second.ate_m, 0.002);
+  EXPECT_LE(second.layout_rms_m, 0.001);
+  EXPECT_LT(neither.registered.size(), true_centres.size() / 2);
 }
 
 // A second lap of the same loop is a revisit (tracker.keyframe_revisit_share): its frames are

@@ -295,7 +295,10 @@ bool IsRegistered(const Map& map, int id) {
 }
 
 // The second registration path (MetricOptions::register_from_marker_poses): candidates seen
-// in keyframes beside registered anchors, placed by a corners-only solve of those keyframes.
+// in keyframes beside registered anchors, placed by a corners-only solve over those keyframes
+// held at their map poses. One multi-view solve is unambiguous where single views flip; free
+// keyframes would let a small fixed anchor's weak tilt rotate the new anchors off the map
+// (marker_board with single views refused: 3 deg off on the next frames, 6.1 mm ATE).
 std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const MetricOptions& options,
                                          const std::set<int>& awaiting, std::vector<std::string>* details) {
   const auto is_candidate = [&](int id) {
@@ -336,7 +339,7 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
   for (size_t k = 0; k < keyframes.size(); ++k) {
     const KeyFrame& kf = map->keyframe(keyframes[k]);
     problem.camera_from_world.push_back(kf.camera_from_world);
-    problem.camera_fixed.push_back(false);
+    problem.camera_fixed.push_back(true);
     for (const KeyFrameMarker& m : kf.markers) {
       if (m.weight < 1.0) continue;
       if (!marker_slot.count(m.id)) {
@@ -351,17 +354,10 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
   const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 30));
   if (!summary.usable) return {};
   const double gate_px = 2.0 * options.max_marker_rms_px;
-  // The solve must explain the registered anchors and keep every keyframe near its map pose:
-  // otherwise the markers tell another story than the map, and nothing registers from it.
+  // The map's keyframes must explain the registered anchors: otherwise the markers tell
+  // another story than the map, and nothing registers from it.
   for (size_t i = 0; i < observed.size(); ++i)
     if (IsRegistered(*map, observed[i].second->id) && !(summary.marker_rms_px[i] <= gate_px)) return {};
-  for (size_t k = 0; k < keyframes.size(); ++k) {
-    const KeyFrame& kf = map->keyframe(keyframes[k]);
-    const double allowed = options.registration_max_disagreement_m + 0.03 * MedianMarkerDistance(kf.markers);
-    if ((problem.camera_from_world[k].Inverse().translation - kf.camera_from_world.Inverse().translation).norm() >
-        allowed)
-      return {};
-  }
   std::vector<int> registered;
   for (const auto& [id, estimates] : starts) {
     const int slot = marker_slot.at(id);
