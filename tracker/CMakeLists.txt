@@ -15,6 +15,7 @@ add_library(monotag_tracker
   src/marker_only/marker_reconstruction.cc
   src/marker_only/rigid_group_pose.cc
   src/marker_only/wrist_poses.cc
+  src/slam/frame_refinement.cc
   src/slam/frame_tracker.cc
   src/slam/local_mapping.cc
   src/slam/loop_closing.cc

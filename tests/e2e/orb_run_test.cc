@@ -54,6 +54,52 @@ TEST(OrbRun, DeskLoopShapeIsAccurateAndRunsAreByteIdentical) {
   }
 }
 
+// `tracker.refine_frames`: a tracked frame keeps its inliers and, after the final
+// optimisation, is solved again against the final map (or earlier, against the map as it is
+// then, when more than tracker.refine_frames_held_points are held). Keyframes are untouched,
+// every frame keeps its validity, and the frames get nearer the truth.
+TEST(OrbRun, TrackedFramesAreSolvedAgainstTheFinalMap) {
+  const fs::path rec = Temp("refine_rec");
+  ASSERT_EQ(Monotag("synth --scenario no_markers --frames 90 --out " + rec.string() + " --force"), 0);
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  struct Run {
+    std::vector<nlohmann::json> records;
+    double ate_m = 1.0, max_m = 1.0;
+  };
+  const auto run = [&](const std::string& name, const std::string& options) {
+    const fs::path out = Temp(name);
+    EXPECT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force" + options), 0);
+    Run result;
+    result.records = e2e::ReadJsonLines(out / "frames.jsonl");
+    const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(out.string()), truth, {});
+    if (!report.maps.empty()) result.ate_m = report.maps[0].ate_rmse_m, result.max_m = report.maps[0].ate_max_m;
+    return result;
+  };
+  const Run refined = run("refine_on", ""), early = run("refine_early", " --set tracker.refine_frames_held_points=20000"),
+            kept = run("refine_off", " --set tracker.refine_frames=false");
+  std::printf("no_markers orb, Sim(3) ATE: %.3f mm (max %.3f) refined, %.3f mm refined early, %.3f mm (max %.3f) as tracked\n",
+              refined.ate_m * 1000, refined.max_m * 1000, early.ate_m * 1000, kept.ate_m * 1000, kept.max_m * 1000);
+  std::set<int64_t> keyframes;
+  for (const nlohmann::json& e : e2e::ReadJsonLines(Temp("refine_off") / "events.jsonl"))
+    if (e["type"] == "keyframe") keyframes.insert(e["frame"].get<int64_t>());
+  ASSERT_EQ(refined.records.size(), kept.records.size());
+  int moved = 0;
+  for (size_t i = 0; i < kept.records.size(); ++i) {
+    const nlohmann::json &a = refined.records[i]["camera"], &b = kept.records[i]["camera"];
+    ASSERT_EQ(a["valid"], b["valid"]) << "frame " << i;
+    EXPECT_EQ(early.records[i]["camera"]["valid"], b["valid"]) << "frame " << i;
+    if (!b["valid"].get<bool>()) continue;
+    if (keyframes.count(static_cast<int64_t>(i)))
+      EXPECT_EQ(a["world_from_camera"], b["world_from_camera"]) << "keyframe at frame " << i;
+    else
+      moved += a["world_from_camera"] != b["world_from_camera"];
+  }
+  EXPECT_GE(moved, 90 - static_cast<int>(keyframes.size()) - 5);
+  EXPECT_LT(refined.ate_m, 0.75 * kept.ate_m);
+  EXPECT_LT(refined.max_m, kept.max_m);
+  EXPECT_LT(early.ate_m, 0.75 * kept.ate_m);
+}
+
 // `tracker.fuse_points` (off by default): the same evidence in fewer points, as accurate.
 TEST(OrbRun, PointFusionKeepsFewerPointsAndTheAccuracy) {
   const fs::path rec = Temp("fusion_rec");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 
+#include "slam/frame_refinement.h"
 #include "slam/pose_support.h"
 #include "slam/tracker_parts.h"
 
@@ -314,6 +315,16 @@ void MonocularTracker::Track(const PreparedFrame& current, TrackedFrame* record)
     map.SetFrameAnchor(FrameId(current.frame),
                        {reference_keyframe_,
                         tracked.camera_from_world * map.keyframe(reference_keyframe_).camera_from_world.Inverse()});
+    if (options_.refine_frames && !tracked.inlier_matches.empty()) {
+      int anchors_visible = 0;
+      for (const KeyFrameMarker& m : current.markers) {
+        const auto it = map.markers().find(m.id);
+        anchors_visible += it != map.markers().end() && it->second.registered;
+      }
+      // The record is kept once this returns: its index is the next one.
+      KeepFrameEvidence(frames_.size(), CaptureFrameEvidence(map.id(), current.features, tracked.inlier_matches,
+                                                             current.markers, record->marker_ids, anchors_visible));
+    }
     return;
   }
   AddKeyFrame(&map, current, tracked, triangulate);
@@ -403,6 +414,7 @@ void MonocularTracker::Finish() {
          std::to_string(result.free_keyframes) + " keyframes, " + std::to_string(result.points) +
          " points, " + std::to_string(result.markers) + " markers");
   }
+  RefineTrackedFrames();
   RecoverFromAnchors();
   RecoverFromMap();
 }

@@ -169,6 +169,10 @@ class Map {
 
   void SetFrameAnchor(FrameId frame, const FrameAnchor& anchor) { frame_anchors_[frame] = anchor; }
   void RemoveFrameAnchor(FrameId frame) { frame_anchors_.erase(frame); }
+  const FrameAnchor* FindFrameAnchor(FrameId frame) const {
+    const auto it = frame_anchors_.find(frame);
+    return it == frame_anchors_.end() ? nullptr : &it->second;
+  }
   std::optional<Rigid3d> FrameCameraFromWorld(FrameId frame) const;
   // Keyframes from `keyframe` on hold a scale an interval closure contradicted beyond
   // correction: the frames anchored to them have no metric pose.

@@ -67,6 +67,20 @@ struct TrackedFrame {
   static constexpr int kMaxPoseKeypoints = 200;
 };
 
+// What a tracked frame's pose rests on, kept for the final pass (slam/frame_refinement.h).
+struct FramePointEvidence {  // 16 bytes: a long run keeps one per inlier of every frame
+  Eigen::Vector2f pixel;
+  int32_t point = -1;  // MapPointId value
+  int16_t octave = 0;
+};
+
+struct FrameEvidence {
+  MapId map;
+  std::vector<FramePointEvidence> points;
+  std::vector<KeyFrameMarker> anchors;  // the registered anchors the pose used
+  int anchors_visible = 0;              // registered anchors in view
+};
+
 // A frame's image evidence, extracted before the tracker sees it: a pure function of the
 // image and the marker input, so it may run ahead on another thread (PrepareFrame).
 struct PreparedFrame {
@@ -120,6 +134,12 @@ class MonocularTracker {
   // Whether a frame in map `map_index` counts as localised for recovery.
   bool LocalisedForRecovery(int map_index, bool metric) const;
   void RecoverFromMap();
+  // Tracked frames solved again against the map from their kept evidence
+  // (slam/frame_refinement.cc): the oldest while more than tracker.refine_frames_held_points
+  // are held, the rest after the final optimisation.
+  void KeepFrameEvidence(size_t record_index, FrameEvidence evidence);
+  void RefineTrackedFrame(size_t record_index, const FrameEvidence& evidence);
+  void RefineTrackedFrames();
   void Emit(EventType type, const PreparedFrame& at, int map_index, std::string detail);
   void Emit(EventType type, int64_t frame, TimestampNs timestamp_ns, int map_index, std::string detail);
   void TryInitialize(const PreparedFrame& current, TrackedFrame* record);
@@ -198,6 +218,8 @@ class MonocularTracker {
   std::map<int, std::unique_ptr<LoopConsistency>> loop_consistency_;  // per map
   std::vector<TrackedFrame> frames_;
   std::map<size_t, OrbFeatures> held_features_;  // index in frames_ -> features, for recovery
+  std::map<size_t, FrameEvidence> frame_evidence_;  // index in frames_ -> its pose's evidence
+  size_t frame_evidence_points_ = 0;                 // held in frame_evidence_
   std::optional<size_t> last_localised_;  // index in frames_ of the last frame localised (LocalisedForRecovery)
   std::optional<size_t> last_posed_;      // ... of the last frame with a pose in any map
   std::optional<size_t> first_posed_;     // ... of the first frame posed as it came, in any map

@@ -327,6 +327,8 @@ struct MonocularTrackerOptions {
   int relocalization_other_map_places = 3;  // per other map of the Atlas, when lost there too
   int min_relocalization_inliers = 30;
   int final_bundle_iterations = 30;  // 0: no final global bundle adjustment
+  bool refine_frames = true;                 // tracked frames solved again against the final map
+  int refine_frames_held_points = 4'000'000;  // their evidence held at once (16 bytes a point)
   PlaceRecognitionOptions place_recognition;
   LoopOptions loop;
   MetricOptions metric;
@@ -377,6 +379,10 @@ void DeclareFields(V& v, MonocularTrackerOptions& o) {
           "lost: this many place-recognition candidates in each other map (0: stay in the map)");
   v.Field("final_bundle_iterations", o.final_bundle_iterations, AtLeast(0), "",
           "iterations of the final global bundle adjustment (0: none)");
+  v.Field("refine_frames", o.refine_frames, AnyValue(), "",
+          "after it, every tracked frame solved again against the final map from its inliers");
+  v.Field("refine_frames_held_points", o.refine_frames_held_points, AtLeast(0), "points",
+          "... holding at most this many inliers (16 bytes each); beyond, the oldest frames are solved early");
   v.Field("loop_closure", o.loop.enabled, AnyValue(), "", "place-recognition loop closure");
   v.Field("marker_loop_closure", o.loop.markers, AnyValue(), "", "a registered anchor seen again may close a loop");
   v.Field("marker_loop_min_correction_m", o.loop.marker_min_correction_m, AtLeast(0), "m",
