@@ -32,6 +32,17 @@ FrameEvidence CaptureFrameEvidence(MapId map, const OrbFeatures& features,
   return evidence;
 }
 
+void RenameAbsorbedEvidence(MapId absorbed, MapId survivor, const Map::AbsorbedIds& ids, FrameEvidence* evidence) {
+  if (evidence->map != absorbed) return;
+  evidence->map = survivor;
+  for (FramePointEvidence& p : evidence->points) {
+    const auto it = ids.points.find(MapPointId(p.point));
+    p.point = it == ids.points.end() || it->second.value() > std::numeric_limits<int32_t>::max()
+                  ? -1
+                  : static_cast<int32_t>(it->second.value());
+  }
+}
+
 FramePoseSolve SolveFrameAgainstMap(const Camera& camera, const Map& map, const FrameEvidence& evidence,
                                     const Rigid3d& start, const MetricOptions& metric, double scale_factor,
                                     double chi2_threshold, int min_inliers) {
@@ -131,7 +142,7 @@ void MonocularTracker::RefineTrackedFrame(size_t record_index, const FrameEviden
   TrackedFrame& record = frames_[record_index];
   if (record.map < 0 || record.recovered) return;
   Map& map = *atlas_.maps()[record.map];
-  if (map.id() != evidence.map) return;  // absorbed by a merge: other point ids
+  if (map.id() != evidence.map) return;  // re-posed in another map by a recovery pass
   const FrameAnchor* anchor = map.FindFrameAnchor(FrameId(record.frame));
   if (!anchor || !map.HasKeyFrame(anchor->reference)) return;
   const Rigid3d reference_from_world = map.keyframe(anchor->reference).camera_from_world;

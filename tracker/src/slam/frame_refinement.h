@@ -23,6 +23,10 @@ FrameEvidence CaptureFrameEvidence(MapId map, const OrbFeatures& features,
                                    const std::vector<KeyFrameMarker>& markers, const std::vector<int>& anchor_ids,
                                    int anchors_visible);
 
+// After a merge: evidence kept in the absorbed map names its points by the survivor's ids
+// (points the merge fused away are left out).
+void RenameAbsorbedEvidence(MapId absorbed, MapId survivor, const Map::AbsorbedIds& ids, FrameEvidence* evidence);
+
 struct FramePoseSolve {
   bool ok = false;
   Rigid3d camera_from_world;

@@ -2,6 +2,7 @@
 
 #include "monotag/tracker/monocular_tracker.h"
 
+#include "slam/frame_refinement.h"
 #include "slam/map_merging.h"
 #include "slam/tracker_parts.h"
 
@@ -89,6 +90,8 @@ void MonocularTracker::AdoptMerge(int current_index, int other_index, const MapM
   loop_consistency_.erase(survivor);
   for (TrackedFrame& f : frames_)
     if (f.map == absorbed) f.map = survivor;
+  for (auto& [index, kept] : frame_evidence_)
+    RenameAbsorbedEvidence(atlas_.maps()[absorbed]->id(), merged.id(), merge.ids, &kept);
   current_map_ = survivor;
   reference_keyframe_ = merge.current_keyframe;
   last_pose_ = merged.keyframe(merge.current_keyframe).camera_from_world;
