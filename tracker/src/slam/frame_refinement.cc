@@ -158,11 +158,7 @@ void MonocularTracker::RefineTrackedFrame(size_t record_index, const FrameEviden
   meter.AddPoints(camera_, map, solve.keypoints, solve.inliers, solve.camera_from_world, options_.orb.scale_factor);
   if (!record.marker_ids.empty())
     meter.AddAnchors(static_cast<int>(record.marker_ids.size()), evidence.anchors_visible, record.marker_rms_px);
-  SupportOptions support_options;
-  support_options.full_orb_support = options_.keyframe_min_inliers;
-  support_options.orb_chi2_gate = options_.tracking.chi2_threshold;
-  support_options.marker_gate_px = options_.metric.max_marker_rms_px;
-  const PoseSupport support = meter.Result(support_options);
+  const PoseSupport support = meter.Result(TrackerSupportOptions(options_));
   record.rms_px = support.rms_px;
   record.confidence = support.confidence;
 }

@@ -53,11 +53,7 @@ void MonocularTracker::SetSupport(const Map& map, const PreparedFrame& frame,
     }
     meter.AddAnchors(static_cast<int>(record->marker_ids.size()), visible, record->marker_rms_px);
   }
-  SupportOptions options;
-  options.full_orb_support = options_.keyframe_min_inliers;
-  options.orb_chi2_gate = options_.tracking.chi2_threshold;
-  options.marker_gate_px = options_.metric.max_marker_rms_px;
-  const PoseSupport support = meter.Result(options);
+  const PoseSupport support = meter.Result(TrackerSupportOptions(options_));
   record->rms_px = support.rms_px;
   record->confidence = support.confidence;
   record->pose_keypoints_px.clear();

@@ -5,6 +5,14 @@
 
 namespace monotag {
 
+SupportOptions TrackerSupportOptions(const MonocularTrackerOptions& options) {
+  SupportOptions support;
+  support.full_orb_support = options.keyframe_min_inliers;
+  support.orb_chi2_gate = options.tracking.chi2_threshold;
+  support.marker_gate_px = options.metric.max_marker_rms_px;
+  return support;
+}
+
 void SupportMeter::AddPoints(const Camera& camera, const Map& map, const std::vector<OrbKeypoint>& keypoints,
                              const std::vector<std::pair<int, MapPointId>>& matches, const Rigid3d& camera_from_world,
                              double scale_factor) {

@@ -11,6 +11,7 @@
 #include "monotag/core/map.h"
 #include "monotag/core/rigid3.h"
 #include "monotag/frontend/orb_extractor.h"
+#include "monotag/tracker/tracker_options.h"
 
 namespace monotag {
 
@@ -24,6 +25,10 @@ struct SupportOptions {
   double orb_chi2_gate = 5.991;  // the inlier gate of the tracker
   double marker_gate_px = 2.5;   // a marker-supported pose explains its anchors within it
 };
+
+// The gates a tracker's options set: full ORB support at its keyframe minimum, its tracking
+// chi-square gate, its marker RMS limit.
+SupportOptions TrackerSupportOptions(const MonocularTrackerOptions& options);
 
 class SupportMeter {
  public:
