@@ -455,6 +455,49 @@ TEST(FullRun, ABoardOfUnsurveyedAnchorsRegistersBesideTheSeed) {
   EXPECT_LT(neither.registered.size(), true_centres.size() / 2);
 }
 
+// marker_sizes: anchor 3 (30 mm, seen from 0.3 to 1.9 m) is IPPE-ambiguous in every view it
+// is accepted in, so no single view places it; its views together do (the corners-only
+// solve at the keyframes' map poses, the other flip leaving a view above 1 px and 4 times the
+// best). It registers where the markers alone say it is, relative to the other anchors.
+TEST(FullRun, AnAnchorNoSingleViewResolvesRegistersFromItsViewsTogether) {
+  const fs::path rec = Temp("sizes_rec");
+  ASSERT_EQ(Monotag("synth --scenario marker_sizes --out " + rec.string() + " --force"), 0);
+  std::map<int, Eigen::Vector3d> truth;
+  const nlohmann::json true_markers = ReadJson(rec / "gt" / "markers.json");
+  for (const auto& m : true_markers["markers"]) {
+    truth[m["id"].get<int>()] = Eigen::Vector3d::Zero();
+    for (const auto& c : m["corners_world_m"]) truth[m["id"].get<int>()] += Eigen::Vector3d(c[0], c[1], c[2]) / 4.0;
+  }
+  const auto registered = [&](const std::string& name, const std::string& options) {
+    const fs::path out = Temp(name);
+    EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force" + options), 0);
+    int resolved_views = 0;
+    for (const auto& frame : ReadLines(out / "frames.jsonl"))
+      for (const auto& m : frame["markers"])
+        resolved_views += m["id"] == 3 && m["accepted"].get<bool>() && m["ambiguity"] != "unresolved";
+    EXPECT_EQ(resolved_views, 0) << "anchor 3 is meant to be ambiguous in every view";
+    std::map<int, Eigen::Vector3d> centres;
+    const nlohmann::json marker_map = ReadJson(out / "marker_map.json");  // kept: the loop walks into it
+    for (const auto& m : marker_map["maps"][0]["markers"]) {
+      if (m["state"] != "registered") continue;
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const auto& c : m["corners_world_m"]) centre += Eigen::Vector3d(c[0], c[1], c[2]) / 4.0;
+      centres[m["id"].get<int>()] = centre;
+    }
+    return centres;
+  };
+  const auto with = registered("sizes_out", ""),
+             without = registered("sizes_without", " --set metric.register_from_marker_poses=false");
+  EXPECT_FALSE(without.count(3));
+  ASSERT_TRUE(with.count(3));
+  for (const auto& [id, centre] : with) {
+    if (id == 3) continue;
+    const double error = (with.at(3) - centre).norm() - (truth.at(3) - truth.at(id)).norm();
+    std::printf("anchor 3 to anchor %d: %.3f mm off its true distance\n", id, error * 1000);
+    EXPECT_LT(std::abs(error), 0.002) << "anchor " << id;
+  }
+}
+
 // A second lap of the same loop is a revisit (tracker.keyframe_revisit_share): its frames are
 // tracked in the first lap's keyframes, which lead the local map, and scheduled keyframes
 // come at most once a second, so the map stops growing along a path it already holds; every

@@ -294,6 +294,60 @@ bool IsRegistered(const Map& map, int id) {
   return it != map.markers().end() && it->second.registered;
 }
 
+// A marker seen by keyframes held at their map poses, solved from `start` on their corners
+// alone: its pose and the worst view's corner RMS.
+std::pair<Rigid3d, double> SolveAtKeyFrames(const Camera& camera,
+                                            const std::vector<std::pair<const KeyFrame*, const KeyFrameMarker*>>& seen,
+                                            const Rigid3d& start, double side, const MetricOptions& options) {
+  JointBundleProblem problem;
+  problem.world_from_marker = {start};
+  problem.side_m = {side};
+  problem.marker_fixed = {false};
+  for (const auto& [kf, m] : seen) {
+    problem.marker_observations.push_back(CornerObservation(*m, static_cast<int>(problem.camera_from_world.size()), 0));
+    problem.camera_from_world.push_back(kf->camera_from_world);
+    problem.camera_fixed.push_back(true);
+  }
+  const JointBundleSummary summary = SolveJointBundle(camera, &problem, JointOptions(options, 20));
+  double worst = summary.usable ? 0.0 : std::numeric_limits<double>::infinity();
+  for (size_t i = 0; summary.usable && i < seen.size(); ++i) {
+    const double rms = summary.marker_rms_px[i];
+    worst = std::isfinite(rms) ? std::max(worst, rms) : std::numeric_limits<double>::infinity();
+    if ((seen[i].first->camera_from_world * problem.world_from_marker[0]).translation.z() <= 0)
+      worst = std::numeric_limits<double>::infinity();
+  }
+  return {problem.world_from_marker[0], worst};
+}
+
+// The pose of a marker whose single views all stay ambiguous, from the views together: each
+// hypothesis of its first views is solved at the keyframes' map poses; the best must explain
+// every view within twice max_marker_rms_px, and every solution of the other flip (its plane
+// more than 10 deg away) must leave its worst view above 1 px and 4 times the best's, or
+// nothing is decided.
+std::optional<Rigid3d> ResolveAcrossViews(const Camera& camera,
+                                          const std::vector<std::pair<const KeyFrame*, const KeyFrameMarker*>>& seen,
+                                          double side, const MetricOptions& options) {
+  constexpr size_t kHypothesisViews = 4;
+  std::vector<std::pair<Rigid3d, double>> solved;
+  for (size_t v = 0; v < seen.size() && v < kHypothesisViews; ++v)
+    for (const Rigid3d& camera_from_marker : seen[v].second->camera_from_marker)
+      solved.push_back(SolveAtKeyFrames(camera, seen, seen[v].first->camera_from_world.Inverse() * camera_from_marker,
+                                        side, options));
+  if (solved.empty()) return std::nullopt;
+  const auto best = std::min_element(solved.begin(), solved.end(),
+                                     [](const auto& a, const auto& b) { return a.second < b.second; });
+  const double gate_px = 2.0 * options.max_marker_rms_px;
+  if (!(best->second <= gate_px)) return std::nullopt;
+  const Eigen::Vector3d normal = best->first.rotation * Eigen::Vector3d::UnitZ();
+  // The other flip must leave a view clearly unexplained: above 1 px and 4 times the best.
+  const double excluded_px = std::max(1.0, 4.0 * best->second);
+  for (const auto& [pose, worst] : solved)
+    if (std::acos(std::clamp(normal.dot(pose.rotation * Eigen::Vector3d::UnitZ()), -1.0, 1.0)) * kRadToDeg > 10.0 &&
+        worst <= excluded_px)
+      return std::nullopt;  // the other flip explains the views too
+  return best->first;
+}
+
 // The second registration path (MetricOptions::register_from_marker_poses): candidates seen
 // in keyframes beside registered anchors, placed by a corners-only solve over those keyframes
 // held at their map poses. One multi-view solve is unambiguous where single views flip; free
@@ -308,6 +362,7 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
   };
   std::vector<KeyFrameId> keyframes;
   std::map<int, std::vector<Rigid3d>> starts;  // candidate -> single-view estimates in the map
+  std::map<int, std::vector<std::pair<const KeyFrame*, const KeyFrameMarker*>>> views;  // candidate -> its views
   for (const auto& [id, kf] : map->keyframes()) {
     bool anchor = false, candidate = false;
     for (const KeyFrameMarker& m : kf.markers) {
@@ -317,10 +372,18 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
     }
     if (!anchor || !candidate) continue;
     keyframes.push_back(id);
-    for (const KeyFrameMarker& m : kf.markers)
-      if (m.weight >= 1.0 && m.resolved && is_candidate(m.id))
-        starts[m.id].push_back(kf.camera_from_world.Inverse() * m.camera_from_marker[0]);
+    for (const KeyFrameMarker& m : kf.markers) {
+      if (m.weight < 1.0 || !is_candidate(m.id)) continue;
+      views[m.id].push_back({&kf, &m});
+      if (m.resolved) starts[m.id].push_back(kf.camera_from_world.Inverse() * m.camera_from_marker[0]);
+    }
   }
+  // A candidate no single view resolves (a small marker, IPPE-ambiguous in every view) starts
+  // from the hypothesis its views explain when the views exclude the other flip.
+  for (const auto& [id, seen] : views)
+    if (!starts.count(id) && static_cast<int>(seen.size()) >= options.registration_min_keyframes)
+      if (const auto start = ResolveAcrossViews(camera, seen, map->markers().at(id).side_m, options))
+        starts[id].push_back(*start);
   if (keyframes.empty() || starts.empty()) return {};
   JointBundleProblem problem;
   std::map<int, int> marker_slot;
