@@ -35,16 +35,21 @@ std::vector<std::string> Lines(const fs::path& path) {
   return lines;
 }
 
+// The same run with the recovery pass and without it: both must succeed.
+bool RunWithAndWithoutRecovery(const fs::path& rec, const std::string& options, const fs::path& with,
+                               const fs::path& without) {
+  return Monotag("run " + rec.string() + options + " --out " + with.string() + " --force") == 0 &&
+         Monotag("run " + rec.string() + options + " --set recovery.enabled=false --out " + without.string() +
+                 " --force") == 0;
+}
+
 // Mode orb: the two-view start leaves the frames after its reference frame without a pose
 // (frames 1-4 of desk_loop); the final map sees them. Their error, through the Sim(3) alignment of the forward frames alone (not refitted
 // with them), is that of the forward frames.
 TEST(Recovery, FramesBeforeTheTwoViewStartAreLocalisedInTheFinalMap) {
   const fs::path rec = DeskLoop("rec", 60);
   const fs::path with = Temp("with"), without = Temp("without");
-  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + with.string() + " --force"), 0);
-  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --set recovery.enabled=false --out " + without.string() +
-                    " --force"),
-            0);
+  ASSERT_TRUE(RunWithAndWithoutRecovery(rec, " --mode orb", with, without));
   const std::vector<nlohmann::json> records = ReadJsonLines(with / "frames.jsonl");
   const std::vector<std::string> with_lines = Lines(with / "frames.jsonl"), without_lines = Lines(without / "frames.jsonl");
   ASSERT_EQ(with_lines.size(), without_lines.size());
@@ -102,10 +107,7 @@ TEST(Recovery, TheFirstSecondsBeforeTheMarkersAppearArePublishedMetric) {
     ASSERT_EQ(Monotag("synth --scenario late_markers --fps 15 --out " + rec.string() + " --force"), 0);
   }
   const std::string early_new_map = " --set tracker.max_lost_frames=5";
-  ASSERT_EQ(Monotag("run " + rec.string() + early_new_map + " --out " + with.string() + " --force"), 0);
-  ASSERT_EQ(Monotag("run " + rec.string() + early_new_map + " --set recovery.enabled=false --out " + without.string() +
-                    " --force"),
-            0);
+  ASSERT_TRUE(RunWithAndWithoutRecovery(rec, early_new_map, with, without));
   const std::vector<std::string> with_lines = Lines(with / "frames.jsonl"), without_lines = Lines(without / "frames.jsonl");
   ASSERT_EQ(with_lines.size(), 150u);
   const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
@@ -218,10 +220,7 @@ TEST(Recovery, AnArbitraryScaleIslandInAGapIsPosedInTheMetricMap) {
   });
   const fs::path with = Temp("room_walk_with"), without = Temp("room_walk_without");
   const std::string early_new_map = " --set tracker.max_lost_frames=5";
-  ASSERT_EQ(Monotag("run " + rec.string() + early_new_map + " --out " + with.string() + " --force"), 0);
-  ASSERT_EQ(Monotag("run " + rec.string() + early_new_map + " --set recovery.enabled=false --out " + without.string() +
-                    " --force"),
-            0);
+  ASSERT_TRUE(RunWithAndWithoutRecovery(rec, early_new_map, with, without));
   const std::vector<std::string> with_lines = Lines(with / "frames.jsonl"), without_lines = Lines(without / "frames.jsonl");
   ASSERT_EQ(with_lines.size(), without_lines.size());
   const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
