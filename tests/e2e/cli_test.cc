@@ -95,6 +95,12 @@ TEST(Cli, ABadValueNamesTheKeyTheValueAndTheRange) {
             2);
   EXPECT_NE(printed.find("tracker.orb_features is out of range"), std::string::npos) << printed;
   EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(MonotagOutput("run " + rec.string() + " --out " + out.string() +
+                              " --set tracker.refine_frames_held_points=-1",
+                          &printed),
+            2);
+  EXPECT_NE(printed.find("tracker.refine_frames_held_points must be >= 0, got -1"), std::string::npos) << printed;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(Cli, AnEffectiveConfigReadsBackAsAProfile) {
