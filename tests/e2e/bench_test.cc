@@ -41,7 +41,17 @@ TEST(Bench, ASuiteScoresItsEntriesAndHoldsThemToTheBaseline) {
          {"tolerances", {{"se3_ate_mm", 0.05}}}}}}};
   WriteFileAtomically((dir / "suite.json").string(), suite.dump(2));
   const std::string bench = "bench " + (dir / "suite.json").string() + " --out " + (dir / "out").string() + " --jobs 2";
+  // --check reads the suite and the settings, lists the entries, and renders nothing.
+  const std::string check = "bench " + (dir / "suite.json").string() + " --check";
+  std::string checked;
+  EXPECT_EQ(MonotagOutput(check, &checked), 0) << checked;
+  EXPECT_NE(checked.find("scenario: scenario desk_loop seed 1, mode full, not in the baseline"), std::string::npos)
+      << checked;
+  EXPECT_NE(checked.find("2 entries, its baseline not written yet"), std::string::npos) << checked;
+  EXPECT_FALSE(fs::exists(dir / "out"));
   ASSERT_EQ(Monotag(bench + " --update-baseline"), 0);
+  EXPECT_EQ(MonotagOutput(check, &checked), 0) << checked;
+  EXPECT_NE(checked.find("2 entries, every one in the baseline"), std::string::npos) << checked;
   const nlohmann::json baseline = e2e::ReadJson(dir / "baseline.json")["entries"];
   const double ate = baseline["scenario"]["se3_ate_mm"].get<double>();
   EXPECT_GT(ate, 0.0);
@@ -82,6 +92,21 @@ TEST(Bench, ASuiteScoresItsEntriesAndHoldsThemToTheBaseline) {
   WriteFileAtomically((dir / "suite.json").string(), suite.dump(2));
   EXPECT_EQ(MonotagOutput(bench + " --force", &printed), 2);
   EXPECT_NE(printed.find("unknown metric 'ate'"), std::string::npos) << printed;
+}
+
+// The suites the project keeps: each reads, every entry's settings are valid, and its
+// baseline holds every entry (an entry without one would be run and never compared).
+TEST(Bench, TheProjectsSuitesAreValidAndTheirBaselinesHoldEveryEntry) {
+  int suites = 0;
+  for (const auto& file : fs::directory_iterator(fs::path(MONOTAG_SOURCE_DIR) / "benchmarks" / "suites")) {
+    const std::string name = file.path().filename().string();
+    if (file.path().extension() != ".json" || name.find(".baseline.") != std::string::npos) continue;
+    std::string printed;
+    EXPECT_EQ(MonotagOutput("bench " + file.path().string() + " --check", &printed), 0) << name << ": " << printed;
+    EXPECT_NE(printed.find("every one in the baseline"), std::string::npos) << name << ": " << printed;
+    ++suites;
+  }
+  EXPECT_GE(suites, 2);
 }
 
 // Odin-style: a scenario rendered with a device's odometry at 200 Hz (a body fixed to the

@@ -594,8 +594,24 @@ for name, entries, words in [
     ("bench_name_with_slash", [{"name": "../a", "scenario": "desk_loop"}], ["folder name"]),
     ("bench_recording_without_reference", [{"name": "a", "recording": "rec"}], ["needs a 'reference'"]),
     ("bench_no_entries", [], ["non-empty array"]),
+    # An entry's settings are read before anything is rendered: the failed run writes nothing.
+    ("bench_unknown_set_key", [{"name": "a", "scenario": "desk_loop", "set": ["tracker.nope=1"]}],
+     ["entry a", "unknown key 'nope'"]),
+    ("bench_set_out_of_range", [{"name": "a", "scenario": "desk_loop", "set": ["tracker.min_tracking_inliers=2"]}],
+     ["entry a", "min_tracking_inliers"]),
 ]:
     case(name, ["bench", "{suite}", "--out", "{out}"], 2, words, setup=suite_file(entries), protect=())
+def suite_with_baseline(text):
+    def setup(ctx):
+        suite_file([{"name": "a", "scenario": "desk_loop"}], baseline="baseline.json")(ctx)
+        (ctx["case"] / "baseline.json").write_text(text)
+    return setup
+
+
+case("bench_check_corrupt_baseline", ["bench", "{suite}", "--check"], 2, ["baseline", "not valid JSON"],
+     setup=suite_with_baseline("{\"entries\": "), protect=())
+case("bench_check_baseline_of_another_schema", ["bench", "{suite}", "--check"], 2, ["monotag.bench_baseline/1"],
+     setup=suite_with_baseline("{\"entries\": {}}"), protect=())
 case("bench_out_is_a_file", ["bench", "{suite}", "--out", "{suite}"], 3, ["is a file"],
      setup=suite_file([{"name": "a", "scenario": "desk_loop"}]), protect=())
 case("unknown_command", ["calibrate"], 2, ["calibrate"], protect=())

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +22,7 @@
 #include "monotag/core/trajectory.h"
 #include "monotag/eval/estimate.h"
 #include "monotag/eval/evaluate.h"
+#include "monotag/run/run_config.h"
 #include "shell.h"
 
 namespace monotag::cli {
@@ -34,6 +36,7 @@ struct BenchArgs {
   std::vector<std::string> sets;
   bool update_baseline = false;
   bool force = false;
+  bool check = false;
 };
 
 struct EntryResult {
@@ -191,8 +194,52 @@ std::string MarkdownReport(const std::vector<EntryResult>& results, const nlohma
   return md;
 }
 
+// Each entry's run settings (its mode, its own sets, then the command line's, in the order
+// RunEntry passes them) read as `monotag run` reads them: a wrong key or value stops the
+// suite here, before anything is rendered or run.
+void CheckEntrySettings(const BenchSuite& suite, const std::vector<std::string>& global_sets) {
+  for (const BenchEntry& e : suite.entries) {
+    std::vector<std::string> sets = e.sets;
+    sets.insert(sets.end(), global_sets.begin(), global_sets.end());
+    try {
+      LoadRunConfig("", sets, e.mode, "", 0);
+    } catch (const ConfigError& error) {
+      throw ConfigError("bench: entry " + e.name + ": " + error.what());
+    }
+  }
+}
+
+// --check: the suite, its entries' settings and its baseline are read; one line per entry
+// says what it runs and whether the baseline holds it. Nothing is rendered, run or written.
+void CheckSuite(const BenchSuite& suite) {
+  nlohmann::json baseline = nlohmann::json::object();
+  if (!suite.baseline.empty() && fs::exists(suite.baseline)) baseline = ReadBenchBaseline(suite.baseline);
+  int missing = 0;
+  for (const BenchEntry& e : suite.entries) {
+    const std::string what = e.scenario.empty() ? "recording " + e.recording
+                                                : "scenario " + e.scenario + " seed " + std::to_string(e.seed);
+    const bool held = baseline.contains(e.name);
+    missing += !held;
+    std::printf("%s: %s, mode %s%s\n", e.name.c_str(), what.c_str(), e.mode.c_str(), held ? "" : ", not in the baseline");
+  }
+  for (const auto& [name, metrics] : baseline.items())
+    if (std::none_of(suite.entries.begin(), suite.entries.end(), [&](const BenchEntry& e) { return e.name == name; }))
+      Log()->warn("bench: the baseline holds '{}', which the suite no longer has", name);
+  std::string status = std::to_string(missing) + " not in the baseline";
+  if (suite.baseline.empty()) status = "no baseline named";
+  else if (!fs::exists(suite.baseline)) status = "its baseline not written yet";
+  else if (missing == 0) status = "every one in the baseline";
+  std::printf("%zu entries, %s\n", suite.entries.size(), status.c_str());
+}
+
 void RunBench(const BenchArgs& args) {
   const BenchSuite suite = ReadBenchSuite(args.suite);
+  CheckEntrySettings(suite, args.sets);
+  if (args.check) {
+    CheckSuite(suite);
+    return;
+  }
+  if (args.out.empty()) throw ConfigError("bench: --out is required (or --check)");
   // Everything below reaches a shell between single quotes: none may hold one.
   const auto unquoted = [](const std::string& text, const std::string& what) {
     if (text.find('\'') != std::string::npos) throw ConfigError("bench: " + what + " '" + text + "' holds a quote");
@@ -214,7 +261,7 @@ void RunBench(const BenchArgs& args) {
   fs::create_directories(dir / "logs");
   nlohmann::json baseline = nlohmann::json::object();
   if (!suite.baseline.empty() && fs::exists(suite.baseline) && !args.update_baseline)
-    baseline = nlohmann::json::parse(ReadTextFile(suite.baseline))["entries"];
+    baseline = ReadBenchBaseline(suite.baseline);
 
   const std::string self = SelfExecutable();
   std::vector<EntryResult> results(suite.entries.size());
@@ -274,11 +321,17 @@ void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app->add_subcommand("bench", "Run a benchmark suite against its references and its baseline");
   cmd->add_option("suite", args->suite, "Suite file (schema monotag.bench_suite/1)")->required();
-  cmd->add_option("--out", args->out, "Folder for recordings, runs, logs, report.json and report.md")->required();
+  CLI::Option* out =
+      cmd->add_option("--out", args->out, "Folder for recordings, runs, logs, report.json and report.md (required but with --check)");
   cmd->add_option("--jobs", args->jobs, "Entries run at once")->check(CLI::Range(1, 64));
   cmd->add_option("--set", args->sets, "Override a config key in every entry: section.key=value (repeatable)");
-  cmd->add_flag("--update-baseline", args->update_baseline, "Write the results as the suite's new baseline");
+  CLI::Option* update =
+      cmd->add_flag("--update-baseline", args->update_baseline, "Write the results as the suite's new baseline");
   cmd->add_flag("--force", args->force, "Run into an --out that holds an earlier report");
+  cmd->add_flag("--check", args->check,
+                "Read the suite, every entry's settings and the baseline, list the entries, and stop: nothing is run")
+      ->excludes(out)
+      ->excludes(update);
   cmd->callback([args] { RunBench(*args); });
 }
 

@@ -98,4 +98,17 @@ BenchSuite ReadBenchSuite(const std::string& path) {
   return suite;
 }
 
+nlohmann::json ReadBenchBaseline(const std::string& path) {
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(ReadTextFile(path));
+  } catch (const nlohmann::json::exception& error) {
+    throw ConfigError("baseline '" + path + "' is not valid JSON: " + error.what());
+  }
+  if (!json.is_object() || json.value("schema", "") != "monotag.bench_baseline/1" || !json.contains("entries") ||
+      !json["entries"].is_object())
+    throw ConfigError("baseline '" + path + "': needs schema 'monotag.bench_baseline/1' and an 'entries' object");
+  return json["entries"];
+}
+
 }  // namespace monotag::cli

@@ -4,6 +4,7 @@
 // and its tolerances against a stored baseline.
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -40,5 +41,9 @@ struct BenchSuite {
 
 // Throws ConfigError naming the entry and key (unknown keys, missing fields, names used twice).
 BenchSuite ReadBenchSuite(const std::string& path);
+
+// The stored metrics of a baseline file (schema monotag.bench_baseline/1), by entry name;
+// throws ConfigError naming the file when it is not one.
+nlohmann::json ReadBenchBaseline(const std::string& path);
 
 }  // namespace monotag::cli
