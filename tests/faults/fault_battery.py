@@ -601,6 +601,8 @@ for name, entries, words in [
      ["entry a", "min_tracking_inliers"]),
 ]:
     case(name, ["bench", "{suite}", "--out", "{out}"], 2, words, setup=suite_file(entries), protect=())
+
+
 def suite_with_baseline(text):
     def setup(ctx):
         suite_file([{"name": "a", "scenario": "desk_loop"}], baseline="baseline.json")(ctx)
@@ -612,6 +614,8 @@ case("bench_check_corrupt_baseline", ["bench", "{suite}", "--check"], 2, ["basel
      setup=suite_with_baseline("{\"entries\": "), protect=())
 case("bench_check_baseline_of_another_schema", ["bench", "{suite}", "--check"], 2, ["monotag.bench_baseline/1"],
      setup=suite_with_baseline("{\"entries\": {}}"), protect=())
+case("bench_check_baseline_schema_not_a_string", ["bench", "{suite}", "--check"], 2, ["monotag.bench_baseline/1"],
+     setup=suite_with_baseline("{\"schema\": 1, \"entries\": {}}"), protect=())
 case("bench_out_is_a_file", ["bench", "{suite}", "--out", "{suite}"], 3, ["is a file"],
      setup=suite_file([{"name": "a", "scenario": "desk_loop"}]), protect=())
 case("unknown_command", ["calibrate"], 2, ["calibrate"], protect=())

@@ -105,8 +105,9 @@ nlohmann::json ReadBenchBaseline(const std::string& path) {
   } catch (const nlohmann::json::exception& error) {
     throw ConfigError("baseline '" + path + "' is not valid JSON: " + error.what());
   }
-  if (!json.is_object() || json.value("schema", "") != "monotag.bench_baseline/1" || !json.contains("entries") ||
-      !json["entries"].is_object())
+  const bool baseline_schema = json.is_object() && json.contains("schema") && json["schema"].is_string() &&
+                               json["schema"].get<std::string>() == "monotag.bench_baseline/1";
+  if (!baseline_schema || !json.contains("entries") || !json["entries"].is_object())
     throw ConfigError("baseline '" + path + "': needs schema 'monotag.bench_baseline/1' and an 'entries' object");
   return json["entries"];
 }
