@@ -616,6 +616,10 @@ case("bench_check_baseline_of_another_schema", ["bench", "{suite}", "--check"], 
      setup=suite_with_baseline("{\"entries\": {}}"), protect=())
 case("bench_check_baseline_schema_not_a_string", ["bench", "{suite}", "--check"], 2, ["monotag.bench_baseline/1"],
      setup=suite_with_baseline("{\"schema\": 1, \"entries\": {}}"), protect=())
+case("bench_without_out", ["bench", "{suite}"], 2, ["--out", "--check"],
+     setup=suite_file([{"name": "a", "scenario": "desk_loop"}]), protect=())
+case("bench_check_with_out", ["bench", "{suite}", "--check", "--out", "{out}"], 2, ["--out", "--check"],
+     setup=suite_file([{"name": "a", "scenario": "desk_loop"}]), protect=())
 case("bench_out_is_a_file", ["bench", "{suite}", "--out", "{suite}"], 3, ["is a file"],
      setup=suite_file([{"name": "a", "scenario": "desk_loop"}]), protect=())
 case("unknown_command", ["calibrate"], 2, ["calibrate"], protect=())

@@ -24,15 +24,19 @@ const std::set<std::string>& Metrics() {
   return names;
 }
 
+// `what` names the file in the error: "suite", "baseline".
+nlohmann::json ParseJsonFile(const std::string& path, const std::string& what) {
+  try {
+    return nlohmann::json::parse(ReadTextFile(path));
+  } catch (const nlohmann::json::exception& error) {
+    throw ConfigError(what + " '" + path + "' is not valid JSON: " + error.what());
+  }
+}
+
 }  // namespace
 
 BenchSuite ReadBenchSuite(const std::string& path) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(ReadTextFile(path));
-  } catch (const nlohmann::json::exception& error) {
-    throw ConfigError("suite '" + path + "' is not valid JSON: " + error.what());
-  }
+  const nlohmann::json json = ParseJsonFile(path, "suite");
   const fs::path base = fs::path(path).parent_path();
   BenchSuite suite;
   suite.path = path;
@@ -99,12 +103,7 @@ BenchSuite ReadBenchSuite(const std::string& path) {
 }
 
 nlohmann::json ReadBenchBaseline(const std::string& path) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(ReadTextFile(path));
-  } catch (const nlohmann::json::exception& error) {
-    throw ConfigError("baseline '" + path + "' is not valid JSON: " + error.what());
-  }
+  const nlohmann::json json = ParseJsonFile(path, "baseline");
   const bool baseline_schema = json.is_object() && json.contains("schema") && json["schema"].is_string() &&
                                json["schema"].get<std::string>() == "monotag.bench_baseline/1";
   if (!baseline_schema || !json.contains("entries") || !json["entries"].is_object())
