@@ -4,6 +4,7 @@
 // without a pose.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "e2e_support.h"
@@ -113,10 +114,15 @@ TEST(Recovery, TheFirstSecondsBeforeTheMarkersAppearArePublishedMetric) {
   const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
   std::vector<Eigen::Vector3d> live_est, live_ref;
   std::vector<std::pair<size_t, Eigen::Vector3d>> early;
-  int early_frames = 0;
+  int early_frames = 0, marker_frames = 0, posed_marker_frames = 0, posed_frames = 0;
   for (size_t i = 0; i < with_lines.size(); ++i) {
     const nlohmann::json record = nlohmann::json::parse(with_lines[i]);
     const nlohmann::json& camera = record["camera"];
+    const bool admitted = std::any_of(record["markers"].begin(), record["markers"].end(),
+                                      [](const nlohmann::json& m) { return m["accepted"] && m["role"] == "anchor"; });
+    marker_frames += admitted;
+    posed_frames += camera["valid"].get<bool>();
+    posed_marker_frames += admitted && camera["valid"].get<bool>();
     if (camera["recovered"].is_null()) {
       EXPECT_EQ(with_lines[i], without_lines[i]) << "frame " << i;
     }
@@ -131,6 +137,12 @@ TEST(Recovery, TheFirstSecondsBeforeTheMarkersAppearArePublishedMetric) {
     }
   }
   EXPECT_GE(early.size(), static_cast<size_t>(0.9 * early_frames));
+  // The marker-frame coverage is the share of the marker frames posed, whatever ORB adds.
+  const nlohmann::json summary = e2e::ReadJson(with / "summary.json");
+  ASSERT_GT(posed_frames, marker_frames);
+  EXPECT_EQ(summary["frames_with_admitted_marker"].get<int>(), marker_frames);
+  EXPECT_DOUBLE_EQ(summary["coverage_of_marker_frames"].get<double>(),
+                   static_cast<double>(posed_marker_frames) / marker_frames);
   ASSERT_GE(live_est.size(), 10u);
   const auto ref_from_est = AlignUmeyama(live_est, live_ref, /*estimate_scale=*/false);
   ASSERT_TRUE(ref_from_est.has_value());

@@ -52,7 +52,7 @@ nlohmann::json WristYields(const FrameLog& log) {
 
 nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, const Publication& publication) {
   std::map<std::string, int> invalid_reasons, valid_by_source, valid_per_map, event_counts, recovered;
-  int valid = 0, recovered_later = 0, frames_with_admitted = 0, valid_after_first_marker = 0;
+  int valid = 0, recovered_later = 0, frames_with_admitted = 0, valid_with_admitted = 0, valid_after_first_marker = 0;
   int64_t first_admitted_frame = -1;
   for (const FrameRecord& r : log.records()) {
     const bool admitted = HasAdmittedStaticMarker(r);
@@ -64,6 +64,7 @@ nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, co
       continue;
     }
     ++valid;
+    valid_with_admitted += admitted;
     ++valid_by_source[c.source];
     ++valid_per_map[c.map_id];
     recovered_later += c.metric_recovered_later;
@@ -112,8 +113,10 @@ nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, co
     summary["frames_with_admitted_marker"] = frames_with_admitted;
     summary["first_admitted_marker_frame"] = first_admitted_frame;
     summary["valid_fraction_after_first_marker"] = after > 0 ? static_cast<double>(valid_after_first_marker) / after : 0.0;
+    // Of the frames with an admitted marker, the share published (a frame posed by ORB alone
+    // is not one of them: in mode full the plain ratio of counts exceeded 1).
     summary["coverage_of_marker_frames"] =
-        frames_with_admitted > 0 ? static_cast<double>(valid) / frames_with_admitted : 0.0;
+        frames_with_admitted > 0 ? static_cast<double>(valid_with_admitted) / frames_with_admitted : 0.0;
   }
   if (valid == 0) summary["no_pose_because"] = NoPoseBecause(invalid_reasons, run.mode);
   summary["wrists"] = WristYields(log);
