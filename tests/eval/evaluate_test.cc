@@ -133,6 +133,55 @@ TEST(Evaluate, ReadsFramesJsonlWithInvalidRecords) {
   EXPECT_THROW(ReadEstimate(dir), IoError);
 }
 
+// A map's error split by how its poses came to be: live, made metric later, recovered
+// offline. One revolution of alternating +-2 cm height errors leaves the alignment exact.
+TEST(Evaluate, ErrorIsSplitByHowEachPoseCameToBe) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "monotag_eval_provenance").string();
+  PrepareOutputDirectory(dir, true);
+  const Trajectory reference = CircleReference(32);
+  std::string lines;
+  for (int i = 0; i < 32; ++i) {
+    Rigid3d pose = reference[i].world_from_body;
+    nlohmann::json camera = {{"valid", true}, {"map_id", "map_0"}, {"metric_state", "metric"},
+                             {"metric_recovered_later", false}, {"recovered", nullptr}};
+    if (i >= 16 && i < 24) {
+      camera["metric_recovered_later"] = true;
+      pose.translation.z() += (i % 2 == 0 ? 0.02 : -0.02);
+    } else if (i >= 24) {
+      camera["recovered"] = {{"method", "short-gap-pnp"}, {"inliers", 80}, {"rms_px", 0.9}, {"available_after_s", 1.0}};
+    }
+    camera["world_from_camera"] = PoseToJson(pose);
+    lines += nlohmann::json{{"frame", i}, {"timestamp_s", i * 0.1}, {"camera", camera}}.dump() + "\n";
+  }
+  WriteFileAtomically(dir + "/frames.jsonl", lines);
+  const EvalReport report = Evaluate(ReadEstimate(dir), reference, {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  const MapReport& m = report.maps[0];
+  EXPECT_NEAR(m.ate_rmse_m, 0.01, 1e-9);  // 8 of 32 frames 2 cm off
+  ASSERT_EQ(m.by_provenance.size(), 3u);
+  EXPECT_EQ(m.by_provenance[0].provenance, "live");
+  EXPECT_EQ(m.by_provenance[0].frames, 16);
+  EXPECT_LT(m.by_provenance[0].ate_rmse_m, 1e-9);
+  EXPECT_EQ(m.by_provenance[1].provenance, "metric-later");
+  EXPECT_EQ(m.by_provenance[1].frames, 8);
+  EXPECT_NEAR(m.by_provenance[1].ate_rmse_m, 0.02, 1e-9);
+  EXPECT_NEAR(m.by_provenance[1].ate_max_m, 0.02, 1e-9);
+  EXPECT_EQ(m.by_provenance[2].provenance, "short-gap-pnp");
+  EXPECT_EQ(m.by_provenance[2].frames, 8);
+  EXPECT_LT(m.by_provenance[2].ate_rmse_m, 1e-9);
+  const nlohmann::json json = ReportToJson(report);
+  ASSERT_EQ(json["primary"]["by_provenance"].size(), 3u);
+  EXPECT_EQ(json["primary"]["by_provenance"][1]["provenance"], "metric-later");
+  EXPECT_NE(FormatReportTable(report).find("map_0 by provenance: live 16 frames"), std::string::npos);
+
+  // A TUM estimate does not say how its poses came to be: no split, no line.
+  Estimate tum;
+  for (int i = 0; i < 32; ++i) tum.poses.push_back(Pose(i, reference[i], "map_0", reference[i].world_from_body));
+  const EvalReport plain = Evaluate(tum, reference, {});
+  EXPECT_TRUE(plain.maps[0].by_provenance.empty());
+  EXPECT_EQ(FormatReportTable(plain).find("by provenance"), std::string::npos);
+}
+
 TEST(Evaluate, NothingAssociatedIsAnError) {
   const Trajectory reference = CircleReference(5);
   Estimate estimate;

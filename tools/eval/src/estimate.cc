@@ -34,6 +34,11 @@ Estimate ReadFramesJsonl(const std::string& path) {
       pose.map_id = camera.value("map_id", std::string("map_0"));
       pose.metric = camera.value("metric_state", std::string("metric")) != "arbitrary-scale";
       pose.world_from_camera = PoseFromJson(camera.at("world_from_camera"), where + " camera.world_from_camera");
+      const auto recovered = camera.find("recovered");
+      if (recovered != camera.end() && recovered->is_object())
+        pose.provenance = recovered->at("method").get<std::string>();
+      else
+        pose.provenance = camera.value("metric_recovered_later", false) ? "metric-later" : "live";
       estimate.poses.push_back(pose);
     } catch (const nlohmann::json::exception& error) {
       throw IoError(where + ": missing or malformed field: " + error.what());

@@ -73,6 +73,19 @@ std::vector<std::vector<Pair>> Intervals(const std::vector<Pair>& pairs, const E
   return intervals;
 }
 
+// Position errors (in pair order) split by how each pose came to be.
+std::vector<ProvenanceReport> ByProvenance(const std::vector<Pair>& pairs, const std::vector<double>& errors) {
+  std::map<std::string, std::vector<double>> split;
+  for (size_t i = 0; i < pairs.size(); ++i)
+    if (!pairs[i].estimate->provenance.empty()) split[pairs[i].estimate->provenance].push_back(errors[i]);
+  const auto rank = [](const std::string& provenance) { return provenance == "live" ? 0 : provenance == "metric-later" ? 1 : 2; };
+  std::vector<ProvenanceReport> out;
+  for (const auto& [provenance, values] : split)
+    out.push_back({provenance, static_cast<int>(values.size()), Rms(values), *std::max_element(values.begin(), values.end())});
+  std::stable_sort(out.begin(), out.end(), [&](const auto& a, const auto& b) { return rank(a.provenance) < rank(b.provenance); });
+  return out;
+}
+
 MapReport EvaluateMap(const std::string& map_id, const std::vector<Pair>& pairs, int64_t total_frames,
                       const EvalOptions& options) {
   MapReport report;
@@ -115,6 +128,7 @@ MapReport EvaluateMap(const std::string& map_id, const std::vector<Pair>& pairs,
         RotationAngleBetween(aligned.rotation, pairs[i].reference->world_from_body.rotation) * kRadToDeg);
     if (sim3) sim3_errors.push_back(((*sim3) * est[i] - ref[i]).norm());
   }
+  report.by_provenance = ByProvenance(pairs, position_errors);
   report.ate_rmse_m = Rms(position_errors);
   report.ate_median_m = Percentile(position_errors, 0.5);
   report.ate_p95_m = Percentile(position_errors, 0.95);
@@ -165,6 +179,13 @@ nlohmann::json MapJson(const MapReport& m) {
           {"rpe_pairs", m.rpe_pairs},
           {"sim3_scale", m.sim3_scale},
           {"sim3_ate_rmse_m", m.sim3_ate_rmse_m},
+          {"by_provenance", [&] {
+             nlohmann::json kinds = nlohmann::json::array();
+             for (const ProvenanceReport& p : m.by_provenance)
+               kinds.push_back({{"provenance", p.provenance}, {"frames", p.frames}, {"ate_rmse_m", p.ate_rmse_m},
+                                {"ate_max_m", p.ate_max_m}});
+             return kinds;
+           }()},
           {"ref_from_est", [&] {
              nlohmann::json a = PoseToJson(m.ref_from_est.ToRigid());
              a["scale"] = m.ref_from_est.scale();
@@ -286,6 +307,16 @@ std::string FormatReportTable(const EvalReport& report) {
                 static_cast<long long>(report.total_frames), static_cast<long long>(report.valid_frames),
                 static_cast<long long>(report.associated_poses), report.maps.size());
   out += line;
+  // Where a map's error comes from, when its poses came to be in more than one way.
+  for (const MapReport& m : report.maps) {
+    if (m.by_provenance.size() < 2) continue;
+    out += m.map_id + " by provenance:";
+    for (const ProvenanceReport& p : m.by_provenance) {
+      std::snprintf(line, sizeof(line), " %s %d frames ATE %.4f m (max %.4f)", p.provenance.c_str(), p.frames,
+                    p.ate_rmse_m, p.ate_max_m);
+      out += line + std::string(&p == &m.by_provenance.back() ? "\n" : ",");
+    }
+  }
   return out;
 }
 

@@ -15,6 +15,10 @@ struct EstimatedPose {
   TimestampNs timestamp_ns = 0;
   std::string map_id;
   bool metric = true;  // false for arbitrary-scale maps: evaluated with Sim(3) "shape"
+  // How the pose came to be (MonoTag outputs only, empty otherwise): "live" (posed as it came
+  // in a metric map), "metric-later" (posed as it came in a map made metric afterwards, by
+  // metricisation or a merge), or the offline pass that posed it ("prefix-pnp", ...).
+  std::string provenance;
   Rigid3d world_from_camera;
 };
 

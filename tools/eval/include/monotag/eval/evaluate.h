@@ -29,6 +29,13 @@ struct EvalOptions {
   std::optional<Sim3d> given_ref_from_est;
 };
 
+// The error of one kind of pose within a map, under the map's alignment.
+struct ProvenanceReport {
+  std::string provenance;  // as EstimatedPose::provenance
+  int frames = 0;
+  double ate_rmse_m = 0.0, ate_max_m = 0.0;
+};
+
 struct MapReport {
   std::string map_id;
   std::string align;  // "se3", "sim3", "given", or "first-pose" when fewer than 3 non-collinear samples
@@ -41,6 +48,9 @@ struct MapReport {
   double sim3_scale = 1.0;     // the scale a Sim(3) alignment would apply (diagnostic)
   double sim3_ate_rmse_m = 0.0;
   Sim3d ref_from_est;          // the alignment used
+  // Live poses first, then those made metric later, then each offline pass; empty when the
+  // estimate does not say how its poses came to be (a TUM file).
+  std::vector<ProvenanceReport> by_provenance;
   std::vector<Eigen::Vector3d> aligned_positions, reference_positions;  // for plots
 };
 
