@@ -38,8 +38,29 @@ TEST(Report, ASelfContainedPageWithPlotsAndTheEvaluation) {
             0);
   EXPECT_EQ(e2e::ReadJson(report / "eval.json")["primary"], e2e::ReadJson(direct)["primary"]);
   EXPECT_NE(page.find("Against the reference"), std::string::npos);
+  EXPECT_EQ(page.find("By provenance"), std::string::npos) << "every pose live: no split";
   EXPECT_EQ(Monotag("report " + out.string() + " --out " + report.string()), 3) << "replaced only with --force";
   EXPECT_EQ(Monotag("report " + rec.string() + " --out " + Temp("not_a_run").string()), 3);
+}
+
+// A map made metric after its start holds poses of more than one kind: the page splits its
+// error by them, with the numbers of `monotag eval`.
+TEST(Report, AMapOfSeveralKindsOfPosesHasItsErrorSplitByThem) {
+  const fs::path rec = Temp("split_rec"), out = Temp("split_run"), report = Temp("split_report");
+  ASSERT_EQ(Monotag("synth --scenario desk_loop --frames 60 --out " + rec.string() + " --force"), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force --set metric.seed_min_side_px=1e9"), 0);
+  ASSERT_EQ(Monotag("report " + out.string() + " --out " + report.string() + " --force"), 0);
+  const nlohmann::json kinds = e2e::ReadJson(report / "eval.json")["primary"]["by_provenance"];
+  ASSERT_GE(kinds.size(), 2u);
+  EXPECT_EQ(kinds[0]["provenance"], "live");
+  EXPECT_EQ(kinds[1]["provenance"], "metric-later");
+  const std::string page = ReadTextFile((report / "report.html").string());
+  EXPECT_NE(page.find("By provenance"), std::string::npos);
+  for (const auto& kind : kinds)
+    EXPECT_NE(page.find("<td>" + kind["provenance"].get<std::string>() + "</td><td>" +
+                        std::to_string(kind["frames"].get<int>()) + "</td>"),
+              std::string::npos)
+        << kind.dump();
 }
 
 TEST(Report, WithoutAReferenceThereIsNoErrorPlot) {

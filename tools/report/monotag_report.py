@@ -208,6 +208,15 @@ def page(summary, evaluation, images, out_dir):
                        f"<td>{1000 * m['ate_rmse_m']:.2f}</td><td>{1000 * m['ate_max_m']:.2f}</td>"
                        f"<td>{m['rpe_1s_trans_mm']:.2f}</td><td>{m['sim3_scale']:.4f}</td></tr>" for m in evaluation["maps"])
         metrics = f"<h2>Against the reference</h2><table>{head}{body}</table>"
+        # Where each map's error comes from, when its poses came to be in more than one way.
+        split = [(m["map_id"], p) for m in evaluation["maps"] if len(m.get("by_provenance", [])) > 1
+                 for p in m["by_provenance"]]
+        if split:
+            rows_split = "".join(f"<tr><td>{html.escape(map_id)}</td><td>{html.escape(p['provenance'])}</td>"
+                                 f"<td>{p['frames']}</td><td>{1000 * p['ate_rmse_m']:.2f}</td>"
+                                 f"<td>{1000 * p['ate_max_m']:.2f}</td></tr>" for map_id, p in split)
+            metrics += ("<h3>By provenance (each map's one alignment)</h3><table><tr><th>map</th><th>provenance</th>"
+                        f"<th>frames</th><th>ATE RMSE mm</th><th>max mm</th></tr>{rows_split}</table>")
     figures = ""
     for name in images:
         with open(os.path.join(out_dir, name + ".png"), "rb") as f:
