@@ -340,6 +340,8 @@ struct MonocularTrackerOptions {
 template <typename V>
 void DeclareFields(V& v, MonocularTrackerOptions& o) {
   v.Field("orb_features", o.orb.num_features, AtLeast(100), "features", "ORB features extracted per frame");
+  v.Field("orb_levels", o.orb.num_levels, Between(1, 16), "levels",
+          "ORB pyramid levels (scale factor 1.2): the range of distances a point is matched over");
   v.Field("orb_first_level", o.orb.first_level, Between(-1, 8), "levels",
           "ORB pyramid levels skipped at full resolution; -1: as many as bring the width to 960 px");
   v.Field("keyframe_interval", o.keyframe_interval, AtLeast(1), "frames", "a keyframe at least this often ...");
