@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -32,6 +34,16 @@ EstimatedPose Pose(int frame, const StampedPose& ref, const std::string& map, co
   pose.map_id = map;
   pose.world_from_camera = world_from_camera;
   return pose;
+}
+
+// An output folder holding `records` as its frames.jsonl.
+std::string FramesFolder(const std::string& name, const std::vector<nlohmann::json>& records) {
+  const std::string dir = (std::filesystem::temp_directory_path() / name).string();
+  PrepareOutputDirectory(dir, true);
+  std::string lines;
+  for (const nlohmann::json& record : records) lines += record.dump() + "\n";
+  WriteFileAtomically(dir + "/frames.jsonl", lines);
+  return dir;
 }
 
 TEST(Evaluate, RigidlyTransformedEstimateHasZeroError) {
@@ -103,10 +115,8 @@ TEST(Evaluate, TwoMapsWithGapsHandComputed) {
 }
 
 TEST(Evaluate, ReadsFramesJsonlWithInvalidRecords) {
-  const std::string dir = (std::filesystem::temp_directory_path() / "monotag_eval_out").string();
-  PrepareOutputDirectory(dir, true);
   const Trajectory reference = CircleReference(10);
-  std::string lines;
+  std::vector<nlohmann::json> records;
   for (int i = 0; i < 10; ++i) {
     nlohmann::json record = {{"schema", "monotag.frame/1"}, {"frame", i}, {"timestamp_s", i * 0.1}};
     if (i < 3) {
@@ -115,9 +125,9 @@ TEST(Evaluate, ReadsFramesJsonlWithInvalidRecords) {
       record["camera"] = {{"valid", true}, {"map_id", "map_0"}, {"metric_state", "metric"},
                           {"world_from_camera", PoseToJson(reference[i].world_from_body)}};
     }
-    lines += record.dump() + "\n";
+    records.push_back(record);
   }
-  WriteFileAtomically(dir + "/frames.jsonl", lines);
+  const std::string dir = FramesFolder("monotag_eval_out", records);
   const Estimate estimate = ReadEstimate(dir);
   EXPECT_EQ(estimate.total_frames, 10);
   ASSERT_EQ(estimate.poses.size(), 7u);
@@ -129,6 +139,8 @@ TEST(Evaluate, ReadsFramesJsonlWithInvalidRecords) {
   EXPECT_NEAR(report.maps[0].coverage, 0.7, 1e-12);
   EXPECT_LT(report.maps[0].ate_rmse_m, 1e-9);
 
+  std::string lines;
+  for (const nlohmann::json& record : records) lines += record.dump() + "\n";
   WriteFileAtomically(dir + "/frames.jsonl", lines + "{not json\n");
   EXPECT_THROW(ReadEstimate(dir), IoError);
 }
@@ -136,10 +148,8 @@ TEST(Evaluate, ReadsFramesJsonlWithInvalidRecords) {
 // A map's error split by how its poses came to be: live, made metric later, recovered
 // offline. One revolution of alternating +-2 cm height errors leaves the alignment exact.
 TEST(Evaluate, ErrorIsSplitByHowEachPoseCameToBe) {
-  const std::string dir = (std::filesystem::temp_directory_path() / "monotag_eval_provenance").string();
-  PrepareOutputDirectory(dir, true);
   const Trajectory reference = CircleReference(32);
-  std::string lines;
+  std::vector<nlohmann::json> records;
   for (int i = 0; i < 32; ++i) {
     Rigid3d pose = reference[i].world_from_body;
     nlohmann::json camera = {{"valid", true}, {"map_id", "map_0"}, {"metric_state", "metric"},
@@ -151,10 +161,9 @@ TEST(Evaluate, ErrorIsSplitByHowEachPoseCameToBe) {
       camera["recovered"] = {{"method", "short-gap-pnp"}, {"inliers", 80}, {"rms_px", 0.9}, {"available_after_s", 1.0}};
     }
     camera["world_from_camera"] = PoseToJson(pose);
-    lines += nlohmann::json{{"frame", i}, {"timestamp_s", i * 0.1}, {"camera", camera}}.dump() + "\n";
+    records.push_back({{"frame", i}, {"timestamp_s", i * 0.1}, {"camera", camera}});
   }
-  WriteFileAtomically(dir + "/frames.jsonl", lines);
-  const EvalReport report = Evaluate(ReadEstimate(dir), reference, {});
+  const EvalReport report = Evaluate(ReadEstimate(FramesFolder("monotag_eval_provenance", records)), reference, {});
   ASSERT_EQ(report.maps.size(), 1u);
   const MapReport& m = report.maps[0];
   EXPECT_NEAR(m.ate_rmse_m, 0.01, 1e-9);  // 8 of 32 frames 2 cm off

@@ -523,6 +523,11 @@ for name, setup, args, code, words in [
     ("eval_frames_jsonl_broken", tum_file(['{"frame": 0', '{}'], "frames.jsonl"), EVAL, 3, ["invalid JSON"]),
     ("eval_frames_jsonl_field_missing", tum_file(['{"frame": 0, "timestamp_s": 0}'], "frames.jsonl"), EVAL, 3,
      ["missing or malformed"]),
+    # A recovered pose must say how it was recovered (its provenance in the report).
+    ("eval_frames_jsonl_recovered_without_method",
+     tum_file(['{"frame": 0, "timestamp_s": 0, "camera": {"valid": true, "map_id": "map_0", "recovered": {}, '
+               '"world_from_camera": {"t_m": [0, 0, 0], "q_wxyz": [1, 0, 0, 0]}}}'], "frames.jsonl"),
+     EVAL, 3, ["line 1", "missing or malformed", "method"]),
 ]:
     case(name, args, code, words, setup=setup, protect=("input", "prev"))
 case("eval_twelve_poses_scored", ["eval", "--est", "{est}", "--ref", "{rec}/gt/camera.tum"], 0, ["associated 12"],
