@@ -58,6 +58,7 @@ monotag_add_test(e2e_test
     e2e/output_safety_test.cc e2e/declared_sides_test.cc e2e/recovery_test.cc e2e/wrist_test.cc
     e2e/calib_constellation_test.cc e2e/print_test.cc e2e/bench_test.cc e2e/atlas_test.cc
     e2e/export_test.cc e2e/replay_test.cc e2e/report_test.cc e2e/batch_test.cc
+    e2e/map_merge_test.cc
   LIBS monotag::eval monotag::core opencv_core opencv_videoio)
 target_compile_definitions(e2e_test PRIVATE MONOTAG_BINARY="$<TARGET_FILE:monotag>")
 add_dependencies(e2e_test monotag)

@@ -48,6 +48,43 @@ inline void BlackenFrames(const std::filesystem::path& recording, int first, int
   }
 }
 
+// A recording made of another one's frames in a new order: `sources` names, for each new
+// frame, the recording's frame it shows (-1: the black fixture), at 30 fps. The ground truth
+// follows the frames it shows (none for black frames).
+inline void SplicedRecording(const std::filesystem::path& from, const std::filesystem::path& to,
+                             const std::vector<int>& sources) {
+  namespace fs = std::filesystem;
+  fs::remove_all(to);
+  fs::create_directories(to / "images");
+  fs::create_directories(to / "gt");
+  for (const char* file : {"camera.yaml", "markers.json"}) fs::copy_file(from / file, to / file);
+  std::vector<std::string> truth;  // the source's ground-truth rows without their timestamps
+  ForEachDataLine((from / "gt" / "camera.tum").string(), [&](const std::string& line, int) {
+    truth.push_back(line.substr(line.find(' ')));
+  });
+  const auto image = [](int index) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", index);
+    return std::string(name);
+  };
+  std::string stamps, spliced_truth;
+  for (int i = 0; i < static_cast<int>(sources.size()); ++i) {
+    const int source = sources[i];
+    fs::copy_file(source < 0 ? fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png"
+                             : from / "images" / image(source),
+                  to / "images" / image(i));
+    char stamp[64];
+    std::snprintf(stamp, sizeof(stamp), "%.9f", i / 30.0);
+    stamps += std::to_string(i) + " " + stamp + "\n";
+    if (source >= 0) spliced_truth += stamp + truth.at(static_cast<size_t>(source)) + "\n";
+  }
+  WriteFileAtomically((to / "timestamps.txt").string(), stamps);
+  WriteFileAtomically((to / "gt" / "camera.tum").string(), spliced_truth);
+  WriteFileAtomically((to / "recording.json").string(),
+                      R"({"schema":"monotag.recording/1","video":"images/","timestamps":"timestamps.txt",)"
+                      R"("camera":"camera.yaml","markers":"markers.json","fps":30})");
+}
+
 // A fixture several tests share: ctest runs them side by side, so the first to take the
 // lock makes it and the others wait, then reuse it. `ready` exists once it is complete.
 // The lock lies in the temporary folder, not beside `ready`: that folder may not exist yet

@@ -217,29 +217,11 @@ TEST(OrbRun, ALongLossResumesInTheMapItLeft) {
 TEST(OrbRun, ACutBackToAnOldPlaceIsRelocalisedByPlaceRecognition) {
   const fs::path walk = Temp("cut_walk"), rec = Temp("cut_rec"), out = Temp("cut_out"), recent = Temp("cut_recent");
   ASSERT_EQ(Monotag("synth --scenario room_loop --frames 240 --out " + walk.string() + " --force"), 0);
-  fs::remove_all(rec);
-  fs::create_directories(rec / "images");
-  for (const char* file : {"camera.yaml", "markers.json"}) fs::copy_file(walk / file, rec / file);
   std::vector<int> sources;
   for (int f = 0; f < 240; ++f) sources.push_back(f);
   sources.insert(sources.end(), 10, -1);  // blank
   for (int f = 8; f < 68; ++f) sources.push_back(f);
-  const auto image = [](int index) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06d.png", index);
-    return std::string(name);
-  };
-  std::string stamps;
-  for (int i = 0; i < static_cast<int>(sources.size()); ++i) {
-    const fs::path from = sources[i] < 0 ? fs::path(MONOTAG_SOURCE_DIR) / "data" / "fixtures" / "black_640x480.png"
-                                         : walk / "images" / image(sources[i]);
-    fs::copy_file(from, rec / "images" / image(i));
-    stamps += std::to_string(i) + " " + std::to_string(i / 30.0) + "\n";
-  }
-  WriteFileAtomically((rec / "timestamps.txt").string(), stamps);
-  WriteFileAtomically((rec / "recording.json").string(),
-                      R"({"schema":"monotag.recording/1","video":"images/","timestamps":"timestamps.txt",)"
-                      R"("camera":"camera.yaml","markers":"markers.json","fps":30})");
+  e2e::SplicedRecording(walk, rec, sources);
 
   ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + out.string() + " --force"), 0);
   const std::string events = ReadTextFile((out / "events.jsonl").string());

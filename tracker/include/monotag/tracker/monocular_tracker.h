@@ -29,6 +29,7 @@ namespace monotag {
 
 class LoopConsistency;
 struct FrameTrackingResult;
+struct LoopResult;
 struct MapMergeResult;
 
 // What the marker front end saw in a frame: static-marker evidence for the map, and every
@@ -174,6 +175,11 @@ class MonocularTracker {
   // Another map seen again from the new keyframe: the two merge (map_merging.h) and
   // tracking goes on in the survivor.
   void TryMapMerge(KeyFrameId keyframe, const PreparedFrame& current);
+  // A map without metric scale, its keyframe placed by the metric map `other_index` through
+  // its frame (tracker_options.h, merge_by_frame): true and the place match of that
+  // placement, or false (a merge_rejected event says why when the placement was found).
+  bool PlaceByFrame(KeyFrameId keyframe, const PreparedFrame& current, int other_index, LoopResult* place,
+                    std::string* evidence);
   // A metric map and another metric map share a well-seen registered anchor: they merge
   // rigidly through it (docs/method.md merge rule).
   void TryAnchorMerge(KeyFrameId keyframe, const PreparedFrame& current);

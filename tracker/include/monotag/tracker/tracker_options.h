@@ -321,6 +321,18 @@ struct MonocularTrackerOptions {
   bool merge_maps = true;           // a map seen again from another one merges into it
   bool merge_by_place = true;       // false: only common anchors merge (metric maps)
   double merge_max_anchor_disagreement_m = 0.05;  // between anchors registered in both
+  // A map without metric scale whose keyframe a metric map places (relocalisation against
+  // its keyframes) merges through that frame when their keypoint-to-keypoint matches are too
+  // few for the place check: the metric map's pose of the frame, and the scale from the
+  // depths of the points both maps see through the same keypoints.
+  bool merge_by_frame = true;
+  int merge_frame_min_inliers = 100;      // the metric map's inliers on the frame ...
+  // ... and this many times those the map tracks it with: a map that tracks well holds the
+  // points for the place check, whose projection step ties the two maps far more tightly
+  // (room_walk seeds 1, 2, 4, 5: merged one keyframe earlier through the frame, 1-16 mm worse).
+  double merge_frame_min_inlier_ratio = 2.0;
+  int merge_frame_min_depth_pairs = 20;   // keypoints with a point in both maps, depths agreeing
+  double merge_frame_depth_tolerance = 0.15;  // a pair's depth ratio within this of the median
   AnchorMergeOptions anchor_merge;
   int relocalization_keyframes = 10;   // most recent keyframes tried after a loss
   int relocalization_places = 5;       // then the best place-recognition candidates
@@ -400,6 +412,16 @@ void DeclareFields(V& v, MonocularTrackerOptions& o) {
   v.Field("anchor_merge_max_rms_px", o.anchor_merge.max_rms_px, Positive(), "px", "... with corner RMS at most this");
   v.Field("merge_max_anchor_disagreement_m", o.merge_max_anchor_disagreement_m, Positive(), "m",
           "two metric maps merge only if their common anchors agree within this");
+  v.Field("merge_by_frame", o.merge_by_frame, AnyValue(), "",
+          "a map without scale merges into a metric one that places its keyframe's frame ...");
+  v.Field("merge_frame_min_inliers", o.merge_frame_min_inliers, AtLeast(6), "inliers",
+          "... with this many inliers ...");
+  v.Field("merge_frame_min_inlier_ratio", o.merge_frame_min_inlier_ratio, AtLeast(0), "",
+          "... and this many times the inliers its own map tracks the frame with ...");
+  v.Field("merge_frame_min_depth_pairs", o.merge_frame_min_depth_pairs, AtLeast(3), "points",
+          "... and this many keypoints whose points in both maps agree on the scale ...");
+  v.Field("merge_frame_depth_tolerance", o.merge_frame_depth_tolerance, AboveUpTo(0, 1), "",
+          "... their depth ratio within this share of the median");
   v.Field("loop_min_inliers", o.loop.min_inliers, AtLeast(0), "matches", "guided matches a loop candidate needs");
   v.Field("loop_min_consistency", o.loop.min_consistency, AtLeast(0), "keyframes",
           "previous keyframes whose candidates must agree with a loop's");

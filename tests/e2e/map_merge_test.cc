@@ -1,0 +1,79 @@
+// End to end: a map without metric scale, made after a loss, merging into the metric map
+// (`monotag run`, mode full).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "e2e_support.h"
+#include "monotag/core/file_io.h"
+#include "monotag/core/trajectory.h"
+#include "monotag/eval/evaluate.h"
+
+namespace monotag {
+namespace {
+namespace fs = std::filesystem;
+
+using e2e::Monotag;
+fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_merge_", name); }
+
+// room_loop's first 4 s (the desk and its anchors, then the walls to the east: the metric
+// map), a blank longer than tracking waits, then the turn back from walls the map never saw
+// (frames 169 down to 41): a new map starts there without scale and, turning on, reaches the
+// metric map's walls. Keypoint-to-keypoint place checks are refused here
+// (`loop_min_inliers` out of reach, as for a weak map with few points), so only the metric
+// map placing the new map's keyframe can join them: with it every frame after the blank is
+// published metric, in one map, as near the truth as the frames before; without it none is.
+TEST(MapMerge, AMapWithoutScaleMergesWhereTheMetricMapPlacesItsFrame) {
+  const fs::path walk = Temp("walk"), rec = Temp("rec"), merged = Temp("merged"), apart = Temp("apart");
+  ASSERT_EQ(Monotag("synth --scenario room_loop --frames 170 --out " + walk.string() + " --force"), 0);
+  std::vector<int> sources;
+  for (int f = 0; f < 120; ++f) sources.push_back(f);
+  sources.insert(sources.end(), 20, -1);
+  for (int f = 169; f > 40; --f) sources.push_back(f);
+  e2e::SplicedRecording(walk, rec, sources);
+  const std::string no_place_check = " --force --set tracker.loop_min_inliers=100000";
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + merged.string() + no_place_check), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + apart.string() + no_place_check +
+                    " --set tracker.merge_by_frame=false"),
+            0);
+
+  const std::string events = ReadTextFile((merged / "events.jsonl").string());
+  EXPECT_NE(events.find("\"new_map\""), std::string::npos);
+  const size_t merge = events.find("\"map_merge\"");
+  ASSERT_NE(merge, std::string::npos);
+  EXPECT_NE(events.rfind("placed by map_0", merge), std::string::npos);
+  EXPECT_EQ(ReadTextFile((apart / "events.jsonl").string()).find("\"map_merge\""), std::string::npos);
+
+  int after_blank = 0, after_blank_apart = 0;
+  for (const nlohmann::json& record : e2e::ReadJsonLines(merged / "frames.jsonl")) {
+    const nlohmann::json& camera = record["camera"];
+    if (record["frame"].get<int>() < 140 || !camera["valid"].get<bool>()) continue;
+    ++after_blank;
+    EXPECT_EQ(camera["map_id"], "map_0");
+    EXPECT_EQ(camera["metric_state"], "metric");
+  }
+  for (const nlohmann::json& record : e2e::ReadJsonLines(apart / "frames.jsonl"))
+    after_blank_apart += record["frame"].get<int>() >= 140 && record["camera"]["valid"].get<bool>();
+  EXPECT_GE(after_blank, 125);  // of 129
+  EXPECT_EQ(after_blank_apart, 0);
+
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(merged.string()), truth, {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  const eval::MapReport& map = report.maps[0];
+  const auto later = std::find_if(map.by_provenance.begin(), map.by_provenance.end(),
+                                  [](const eval::ProvenanceReport& p) { return p.provenance == "metric-later"; });
+  ASSERT_NE(later, map.by_provenance.end());
+  std::printf("merged by frame: %d frames, SE(3) ATE %.2f mm; metric-later %d frames %.2f mm\n", map.frames,
+              1000 * map.ate_rmse_m, later->frames, 1000 * later->ate_rmse_m);
+  EXPECT_LT(map.ate_rmse_m, 0.005);
+  EXPECT_LT(later->ate_rmse_m, 0.005);  // the merged map's frames as near as the rest
+}
+
+}  // namespace
+}  // namespace monotag
