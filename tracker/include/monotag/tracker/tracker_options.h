@@ -381,6 +381,10 @@ void DeclareFields(V& v, MonocularTrackerOptions& o) {
           "a new point needs this much parallax");
   v.Field("min_baseline_depth_ratio", o.triangulation.min_baseline_depth_ratio, AtLeast(0), "",
           "a new point needs baseline / scene depth at least this");
+  v.Field("local_bundle_keyframes", o.local_bundle.max_local_keyframes, AtLeast(1), "keyframes",
+          "local BA: the new keyframe and its most covisible ones, this many at most, are free ...");
+  v.Field("local_bundle_temporal_neighbours", o.local_bundle.temporal_neighbours, AtLeast(0), "keyframes",
+          "... and, in metric maps, this many previous keyframes with them");
   v.Field("triangulation_neighbours", o.triangulation_neighbours, AtLeast(1), "keyframes",
           "covisible keyframes a new keyframe triangulates with");
   v.Field("max_lost_frames", o.max_lost_frames, AtLeast(0), "frames",
