@@ -1,5 +1,5 @@
-// End to end: a map without metric scale, made after a loss, merging into the metric map
-// (`monotag run`, mode full).
+// End to end: a map made after a loss merging into the map that places its keyframe's frame
+// (`monotag run`, modes full and orb).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "e2e_support.h"
 #include "monotag/core/file_io.h"
@@ -21,24 +23,36 @@ namespace fs = std::filesystem;
 using e2e::Monotag;
 fs::path Temp(const std::string& name) { return e2e::TempPath("monotag_merge_", name); }
 
-// room_loop's first 4 s (the desk and its anchors, then the walls to the east: the metric
+// room_loop's first 4 s (the desk and its anchors, then the walls to the east: the first
 // map), a blank longer than tracking waits, then the turn back from walls the map never saw
 // (frames 169 down to 41): a new map starts there without scale and, turning on, reaches the
-// metric map's walls. Keypoint-to-keypoint place checks are refused here
-// (`loop_min_inliers` out of reach, as for a weak map with few points), so only the metric
-// map placing the new map's keyframe can join them: with it every frame after the blank is
-// published metric, in one map, as near the truth as the frames before; without it none is.
-TEST(MapMerge, AMapWithoutScaleMergesWhereTheMetricMapPlacesItsFrame) {
-  const fs::path walk = Temp("walk"), rec = Temp("rec"), merged = Temp("merged"), apart = Temp("apart");
-  ASSERT_EQ(Monotag("synth --scenario room_loop --frames 170 --out " + walk.string() + " --force"), 0);
-  std::vector<int> sources;
-  for (int f = 0; f < 120; ++f) sources.push_back(f);
-  sources.insert(sources.end(), 20, -1);
-  for (int f = 169; f > 40; --f) sources.push_back(f);
-  e2e::SplicedRecording(walk, rec, sources);
-  const std::string no_place_check = " --force --set tracker.loop_min_inliers=100000";
-  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + merged.string() + no_place_check), 0);
-  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + apart.string() + no_place_check +
+// first map's walls. Keypoint-to-keypoint place checks are refused here
+// (`loop_min_inliers` out of reach, as for a weak map with few points), so only the first
+// map placing the new map's keyframe can join them. Rendered once per test process, in a
+// folder of its own (ctest runs the tests below in parallel processes).
+class MapMerge : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const fs::path walk = Temp("walk_" + std::to_string(getpid()));
+    ASSERT_EQ(Monotag("synth --scenario room_loop --frames 170 --out " + walk.string() + " --force"), 0);
+    std::vector<int> sources;
+    for (int f = 0; f < 120; ++f) sources.push_back(f);
+    sources.insert(sources.end(), 20, -1);
+    for (int f = 169; f > 40; --f) sources.push_back(f);
+    e2e::SplicedRecording(walk, Recording(), sources);
+    fs::remove_all(walk);
+  }
+  static void TearDownTestSuite() { fs::remove_all(Recording()); }
+  static fs::path Recording() { return Temp("rec_" + std::to_string(getpid())); }
+  static inline const std::string kNoPlaceCheck = " --force --set tracker.loop_min_inliers=100000";
+};
+
+// Mode full: with the merge every frame after the blank is published metric, in one map, as
+// near the truth as the frames before; without it none is.
+TEST_F(MapMerge, AMapWithoutScaleMergesWhereTheMetricMapPlacesItsFrame) {
+  const fs::path rec = Recording(), merged = Temp("merged"), apart = Temp("apart");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + merged.string() + kNoPlaceCheck), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + apart.string() + kNoPlaceCheck +
                     " --set tracker.merge_by_frame=false"),
             0);
 
@@ -73,6 +87,38 @@ TEST(MapMerge, AMapWithoutScaleMergesWhereTheMetricMapPlacesItsFrame) {
               1000 * map.ate_rmse_m, later->frames, 1000 * later->ate_rmse_m);
   EXPECT_LT(map.ate_rmse_m, 0.005);
   EXPECT_LT(later->ate_rmse_m, 0.005);  // the merged map's frames as near as the rest
+}
+
+// Mode orb has no metric map: the newer map joins the older one the same way, and the
+// frames after the blank are tracked in the first map's world at its scale.
+TEST_F(MapMerge, WithoutMarkersANewerMapJoinsTheOlderOneThatPlacesItsFrame) {
+  const fs::path rec = Recording(), merged = Temp("orb_merged"), apart = Temp("orb_apart");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + merged.string() + kNoPlaceCheck), 0);
+  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + apart.string() + kNoPlaceCheck +
+                    " --set tracker.merge_by_frame=false"),
+            0);
+  const std::string events = ReadTextFile((merged / "events.jsonl").string());
+  const size_t merge = events.find("\"map_merge\"");
+  ASSERT_NE(merge, std::string::npos);
+  EXPECT_NE(events.rfind("placed by map_0", merge), std::string::npos);
+
+  const auto after_blank_in_first_map = [](const fs::path& out) {
+    int count = 0;
+    for (const nlohmann::json& record : e2e::ReadJsonLines(out / "frames.jsonl"))
+      count += record["frame"].get<int>() >= 140 && record["camera"]["valid"].get<bool>() &&
+               record["camera"]["map_id"] == "map_0";
+    return count;
+  };
+  EXPECT_GE(after_blank_in_first_map(merged), 125);  // of 129
+  EXPECT_EQ(after_blank_in_first_map(apart), 0);
+
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  const eval::EvalReport report = eval::Evaluate(eval::ReadEstimate(merged.string()), truth, {});
+  ASSERT_EQ(report.maps.size(), 1u);
+  std::printf("orb, merged by frame: %d frames, Sim(3) ATE %.2f mm\n", report.maps[0].frames,
+              1000 * report.maps[0].ate_rmse_m);
+  EXPECT_GE(report.maps[0].frames, 240);  // of 269
+  EXPECT_LT(report.maps[0].ate_rmse_m, 0.005);
 }
 
 }  // namespace

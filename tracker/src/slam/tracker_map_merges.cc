@@ -60,8 +60,9 @@ void MonocularTracker::TryMapMerge(KeyFrameId keyframe, const PreparedFrame& cur
       if (merge_through(other_index, place, evidence)) return;
     }
     // A weak map holds too few points for keypoint-to-keypoint matches; the metric map may
-    // still place its frame.
-    if (options_.merge_by_frame && !map.metric() && other.metric()) {
+    // still place its frame. Without markers no map is metric: a newer map joins an older one.
+    const bool joinable = other.metric() || (!options_.metric.enabled && other_index < current_index);
+    if (options_.merge_by_frame && !map.metric() && joinable) {
       LoopResult place;
       std::string evidence;
       if (PlaceByFrame(keyframe, current, other_index, &place, &evidence) && merge_through(other_index, place, evidence))

@@ -324,7 +324,8 @@ struct MonocularTrackerOptions {
   // A map without metric scale whose keyframe a metric map places (relocalisation against
   // its keyframes) merges through that frame when their keypoint-to-keypoint matches are too
   // few for the place check: the metric map's pose of the frame, and the scale from the
-  // depths of the points both maps see through the same keypoints.
+  // depths of the points both maps see through the same keypoints. Without markers (mode
+  // orb) no map is metric, and a newer map joins an older one this way.
   bool merge_by_frame = true;
   int merge_frame_min_inliers = 100;      // the metric map's inliers on the frame ...
   // ... and this many times those the map tracks it with: a map that tracks well holds the
@@ -417,7 +418,7 @@ void DeclareFields(V& v, MonocularTrackerOptions& o) {
   v.Field("merge_max_anchor_disagreement_m", o.merge_max_anchor_disagreement_m, Positive(), "m",
           "two metric maps merge only if their common anchors agree within this");
   v.Field("merge_by_frame", o.merge_by_frame, AnyValue(), "",
-          "a map without scale merges into a metric one that places its keyframe's frame ...");
+          "a map without scale merges into a metric one (mode orb: an older one) that places its keyframe's frame ...");
   v.Field("merge_frame_min_inliers", o.merge_frame_min_inliers, AtLeast(6), "inliers",
           "... with this many inliers ...");
   v.Field("merge_frame_min_inlier_ratio", o.merge_frame_min_inlier_ratio, AtLeast(0), "",
