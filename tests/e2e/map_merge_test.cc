@@ -44,17 +44,21 @@ class MapMerge : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(Recording()); }
   static fs::path Recording() { return Temp("rec_" + std::to_string(getpid())); }
-  static inline const std::string kNoPlaceCheck = " --force --set tracker.loop_min_inliers=100000";
+  // The spliced recording in `mode`, into `merged` by default and into `apart` without the
+  // frame merge; true when both runs exit 0.
+  static bool RunWithAndWithoutTheMerge(const std::string& mode, const fs::path& merged, const fs::path& apart) {
+    const std::string run = "run " + Recording().string() + " --mode " + mode +
+                            " --force --set tracker.loop_min_inliers=100000 --out ";
+    return Monotag(run + merged.string()) == 0 &&
+           Monotag(run + apart.string() + " --set tracker.merge_by_frame=false") == 0;
+  }
 };
 
 // Mode full: with the merge every frame after the blank is published metric, in one map, as
 // near the truth as the frames before; without it none is.
 TEST_F(MapMerge, AMapWithoutScaleMergesWhereTheMetricMapPlacesItsFrame) {
   const fs::path rec = Recording(), merged = Temp("merged"), apart = Temp("apart");
-  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + merged.string() + kNoPlaceCheck), 0);
-  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + apart.string() + kNoPlaceCheck +
-                    " --set tracker.merge_by_frame=false"),
-            0);
+  ASSERT_TRUE(RunWithAndWithoutTheMerge("full", merged, apart));
 
   const std::string events = ReadTextFile((merged / "events.jsonl").string());
   EXPECT_NE(events.find("\"new_map\""), std::string::npos);
@@ -93,10 +97,7 @@ TEST_F(MapMerge, AMapWithoutScaleMergesWhereTheMetricMapPlacesItsFrame) {
 // frames after the blank are tracked in the first map's world at its scale.
 TEST_F(MapMerge, WithoutMarkersANewerMapJoinsTheOlderOneThatPlacesItsFrame) {
   const fs::path rec = Recording(), merged = Temp("orb_merged"), apart = Temp("orb_apart");
-  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + merged.string() + kNoPlaceCheck), 0);
-  ASSERT_EQ(Monotag("run " + rec.string() + " --mode orb --out " + apart.string() + kNoPlaceCheck +
-                    " --set tracker.merge_by_frame=false"),
-            0);
+  ASSERT_TRUE(RunWithAndWithoutTheMerge("orb", merged, apart));
   const std::string events = ReadTextFile((merged / "events.jsonl").string());
   const size_t merge = events.find("\"map_merge\"");
   ASSERT_NE(merge, std::string::npos);
