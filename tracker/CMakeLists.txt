@@ -32,6 +32,7 @@ add_library(monotag_tracker
   src/slam/tracker_map_merges.cc
   src/slam/tracker_relocalization.cc
   src/slam/two_view_initializer.cc
+  src/metric/anchor_ranges.cc
   src/metric/anchor_recovery.cc
   src/metric/anchor_views.cc
   src/metric/interval_closure.cc

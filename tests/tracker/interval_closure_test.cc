@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "metric/anchor_ranges.h"
 #include "metric/anchor_views.h"
 
 namespace monotag {
@@ -36,14 +37,25 @@ const std::map<int, Rigid3d>& TrueMarkers() {
   return markers;
 }
 
-KeyFrameMarker Observe(const Rigid3d& true_camera_from_world, int id) {
+// The other IPPE flip of a view: the marker's normal mirrored about the line of sight, a
+// few millimetres further along it (as the flips of a small marker differ).
+Rigid3d OtherFlip(const Rigid3d& camera_from_marker) {
+  const Eigen::Vector3d ray = camera_from_marker.translation.normalized();
+  const Eigen::Vector3d normal = camera_from_marker.rotation * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d mirrored = 2.0 * normal.dot(ray) * ray - normal;
+  return Rigid3d(Eigen::Quaterniond::FromTwoVectors(normal, mirrored) * camera_from_marker.rotation,
+                 camera_from_marker.translation + 0.003 * ray);
+}
+
+KeyFrameMarker Observe(const Rigid3d& true_camera_from_world, int id, bool ambiguous = false) {
   KeyFrameMarker o;
   o.id = id;
   o.side_m = kSide;
-  o.resolved = true;
+  o.resolved = !ambiguous;
   o.rms_px = 0.02;
   const Rigid3d camera_from_marker = true_camera_from_world * TrueMarkers().at(id);
   o.camera_from_marker = {camera_from_marker};
+  if (ambiguous) o.camera_from_marker.push_back(OtherFlip(camera_from_marker));
   const double h = kSide / 2;
   const Eigen::Vector3d corners[4] = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
   for (int k = 0; k < 4; ++k) o.corners_px[k] = *kCamera.Project(camera_from_marker * corners[k]);
@@ -55,8 +67,9 @@ struct Walk {
   std::vector<Eigen::Vector3d> truth;  // true camera centres, one per keyframe
   std::vector<KeyFrameId> ids;
 
-  // Keyframes 0-3 see anchor A, 4-12 nothing, the last `b_views` see markers 5 and 6.
-  Walk(double drift, int b_views) {
+  // Keyframes 0-3 see anchor A, 4-12 nothing, the last `b_views` see markers 5 and 6
+  // (IPPE-ambiguous in every view when `b_ambiguous`).
+  Walk(double drift, int b_views, bool b_ambiguous = false) {
     map.SetMetric();
     MarkerLandmark& a = map.mutable_marker(0);
     a.id = 0;
@@ -82,7 +95,7 @@ struct Walk {
       kf.camera_from_world = Rigid3d(Facing(), drifted).Inverse();
       if (k < 4) kf.markers.push_back(Observe(true_camera_from_world, 0));
       if (static_cast<int>(k) >= first_b)
-        for (const int id : {5, 6}) kf.markers.push_back(Observe(true_camera_from_world, id));
+        for (const int id : {5, 6}) kf.markers.push_back(Observe(true_camera_from_world, id, b_ambiguous));
       ids.push_back(map.AddKeyFrame(kf));
       if (k > 0) {
         map.mutable_keyframe(ids[k]).parent = ids[k - 1];
@@ -158,6 +171,80 @@ TEST(IntervalClosure, ADriftedScaleIsCorrectedOverTheInterval) {
       (walk.map.markers().at(5).world_from_marker.translation - TrueMarkers().at(5).translation)
           .norm(),
       0.25 * error_before);
+}
+
+// Small anchors at B that no single view resolves: their camera centres in the marker frame
+// depend on the flip, their range and bearing do not. The ranges measure the drift, the
+// correction commits, and B's views together decide the flip that registers them.
+TEST(IntervalClosure, AnchorsAmbiguousInEveryViewMeasureTheScaleByTheirRanges) {
+  Walk walk(0.9, 6, /*b_ambiguous=*/true);
+  const double error_before = walk.CentreError(walk.ids.size() - 1);
+  const IntervalClosureResult result =
+      TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
+  ASSERT_TRUE(result.evaluated) << result.reason;
+  std::printf("%s\n", IntervalClosureDetail(result).c_str());
+  EXPECT_EQ(result.method, "ranges");
+  EXPECT_NEAR(result.scale, 1.0 / 0.9, 0.005);
+  EXPECT_LT(result.sigma, 0.01);
+  ASSERT_TRUE(result.committed) << result.reason;
+  EXPECT_TRUE(walk.map.markers().at(5).registered);
+  EXPECT_LT(walk.CentreError(walk.ids.size() - 1), 0.25 * error_before);
+  // Registered on the true flip: its plane within a degree of the truth.
+  const Eigen::Vector3d normal = walk.map.markers().at(5).world_from_marker.rotation * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d true_normal = TrueMarkers().at(5).rotation * Eigen::Vector3d::UnitZ();
+  EXPECT_GT(normal.dot(true_normal), std::cos(1.0 * M_PI / 180.0));
+}
+
+// The same walk without drift: consistent by the ranges, B released, and its markers
+// registered from their views together.
+TEST(IntervalClosure, AmbiguousAnchorsAtAConsistentScaleRegisterFromTheirViewsTogether) {
+  Walk walk(1.0, 6, /*b_ambiguous=*/true);
+  const IntervalClosureResult result =
+      TryIntervalClosure(kCamera, &walk.map, MetricOptions(), LocalBundleOptions());
+  ASSERT_TRUE(result.evaluated) << result.reason;
+  EXPECT_EQ(result.reason, "scale_consistent");
+  EXPECT_NEAR(result.scale, 1.0, 0.005);
+  std::vector<std::string> details;
+  EXPECT_EQ(RegisterAnchors(kCamera, &walk.map, MetricOptions(), &details), std::vector<int>({5, 6}));
+  ASSERT_FALSE(details.empty());
+  EXPECT_NE(details[0].find("placed by its views together"), std::string::npos) << details[0];
+  EXPECT_LT((walk.map.markers().at(6).world_from_marker.translation - TrueMarkers().at(6).translation).norm(), 0.005);
+}
+
+// Views of one marker from cameras whose map positions are the true ones times `map_scale`.
+std::vector<AnchorRangeView> RangeViews(double map_scale, const std::vector<Eigen::Vector3d>& true_centres) {
+  const Eigen::Vector3d marker(0.2, 1.5, -0.4);
+  std::vector<AnchorRangeView> views;
+  for (size_t i = 0; i < true_centres.size(); ++i) {
+    AnchorRangeView v;
+    v.keyframe = KeyFrameId(static_cast<KeyFrameId::ValueType>(i));
+    v.centre_map = map_scale * true_centres[i];
+    v.to_marker_world = marker - true_centres[i];
+    v.range_sigma_m = 0.004;
+    v.lateral_sigma_m = 0.0002;
+    views.push_back(v);
+  }
+  return views;
+}
+
+TEST(AnchorRanges, TheFitRecoversTheMapScaleAndDropsAWrongRange) {
+  std::vector<Eigen::Vector3d> centres;
+  for (int i = 0; i < 10; ++i) centres.emplace_back(0.05 * i, 0.03 * (i % 3), 0.01 * i);
+  std::vector<AnchorRangeView> views = RangeViews(0.8, centres);
+  views[4].to_marker_world *= 1.1;  // a range 10 % long: 15 cm, about 40 sigma
+  const RangeScaleFit fit = FitRangeScale(views);
+  ASSERT_TRUE(fit.usable);
+  EXPECT_EQ(fit.views, 9);
+  EXPECT_NEAR(fit.scale, 1.0 / 0.8, 1e-6);
+  EXPECT_GT(fit.sigma, 0.0);
+  EXPECT_LT(fit.sigma, 0.01);
+  EXPECT_NEAR(fit.travel_m, (centres.back() - centres.front()).norm(), 1e-9);
+}
+
+TEST(AnchorRanges, ACameraThatOnlyTurnsMeasuresNoScale) {
+  // One centre for every view: any scale explains them, and the travel says so.
+  const RangeScaleFit fit = FitRangeScale(RangeViews(0.8, std::vector<Eigen::Vector3d>(6, Eigen::Vector3d::Zero())));
+  EXPECT_FALSE(fit.usable);
 }
 
 TEST(IntervalClosure, AConsistentScaleIsLeftAloneAndReleasesTheAnchor) {

@@ -561,6 +561,19 @@ Scene RoomWalk(uint32_t seed) {
   return scene;
 }
 
+// room_walk with a second workstation marked the way the first is: desk A's two anchors
+// repeated on desk B (ids 2 and 3, the same places on a desk turned by -90 deg). From the
+// standing eye at B they are about 15-25 px wide and IPPE-ambiguous in every view, so B's
+// scale is measured from their ranges (the interval closure) after the marker-free walk.
+Scene RoomWalkTwoDesks(uint32_t seed) {
+  Scene scene = RoomWalk(seed);
+  scene.name = "room_walk_two_desks";
+  const Eigen::Vector3d desk_b(2.6, -0.7, 0.75);
+  AddDeskMarker(&scene, 2, desk_b + Eigen::Vector3d(-0.16, 0.17, 0.0), 10.0 - 90.0);
+  AddDeskMarker(&scene, 3, desk_b + Eigen::Vector3d(-0.22, -0.2, 0.0), -18.0 - 90.0);
+  return scene;
+}
+
 const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
   static const std::map<std::string, std::function<Scene(uint32_t)>> registry = {
       {"desk_loop", DeskLoop},         {"two_stations", TwoStations},
@@ -571,6 +584,7 @@ const std::map<std::string, std::function<Scene(uint32_t)>>& Registry() {
       {"marker_board", MarkerBoard},   {"late_markers", LateMarkers},
       {"room_walk", RoomWalk},         {"wrist_fixture", WristFixture},
       {"two_stations_low_parallax", TwoStationsLowParallax},
+      {"room_walk_two_desks", RoomWalkTwoDesks},
   };
   return registry;
 }

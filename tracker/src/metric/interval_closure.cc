@@ -11,6 +11,7 @@
 
 #include "monotag/backend/pose_graph.h"
 #include "monotag/frontend/marker_admission.h"
+#include "metric/anchor_ranges.h"
 #include "metric/anchor_views.h"
 #include "slam/local_mapping.h"
 #include "slam/map_correction.h"
@@ -167,12 +168,10 @@ namespace {
 // the measured scale, region A fixed, the essential graph spreading the correction, then
 // registration of B and a joint bundle adjustment, committed only through the gates.
 IntervalClosureResult Reanchor(const Camera& camera, Map* map, const MetricOptions& options,
-                               const LocalBundleOptions& bundle, const std::vector<AnchorView>& views, int best,
+                               const LocalBundleOptions& bundle, KeyFrameId first_b, int best,
                                const std::set<int>& awaiting, IntervalClosureResult result) {
-  // Region B: every keyframe since B was first seen, held at the measured scale. Region A:
-  // the earlier keyframes that see registered anchors, fixed.
-  KeyFrameId first_b = views.front().keyframe;
-  for (const AnchorView& v : views) first_b = std::min(first_b, v.keyframe);
+  // Region B: every keyframe since B was first seen (first_b), held at the measured scale.
+  // Region A: the earlier keyframes that see registered anchors, fixed.
   const std::map<KeyFrameId, int> nodes = KeyFrameNodes(*map);
   std::map<KeyFrameId, Sim3d> before;
   for (const auto& [id, kf] : map->keyframes()) before[id] = Sim3d(kf.camera_from_world);
@@ -246,17 +245,12 @@ IntervalClosureResult Reanchor(const Camera& camera, Map* map, const MetricOptio
   return result;
 }
 
-}  // namespace
-
-IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
-                                         const MetricOptions& options,
-                                         const LocalBundleOptions& bundle) {
+// The scale around the best-observed awaiting anchor from its views' camera centres in the
+// marker frame (resolved views only): `result.evaluated` when its gates pass.
+IntervalClosureResult MeasureByCentres(const Camera& camera, const Map& map, const MetricOptions& options,
+                                       const std::set<int>& awaiting, KeyFrameId* first_b) {
   IntervalClosureResult result;
-  result.reason = "no_anchor_awaiting_closure";
-  if (!map->metric() || map->scale_contradicted()) return result;  // a contradicted map is left
-  const std::set<int> awaiting = AnchorsAwaitingClosure(*map);
-  if (awaiting.empty()) return result;
-  const std::map<int, std::vector<AnchorView>> all_views = AnchorViews(*map, nullptr, nullptr);
+  const std::map<int, std::vector<AnchorView>> all_views = AnchorViews(map, nullptr, nullptr);
   int best = -1;
   for (const int id : awaiting) {
     const auto it = all_views.find(id);
@@ -272,6 +266,8 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
   result.marker = best;
   result.keyframes = static_cast<int>(views.size());
   result.translation_m = MarkerTravel(views);
+  *first_b = views.front().keyframe;
+  for (const AnchorView& v : views) *first_b = std::min(*first_b, v.keyframe);
   if (result.keyframes < options.closure_min_keyframes ||
       result.observations < options.scale_min_observations) {
     result.reason = "too_few_views";
@@ -294,6 +290,82 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
     return result;
   }
   result.evaluated = true;
+  return result;
+}
+
+// The same from the anchor's range and bearing in every view (anchor_ranges.h): for small
+// anchors whose views mostly stay IPPE-ambiguous.
+IntervalClosureResult MeasureByRanges(const Map& map, const MetricOptions& options, const std::set<int>& awaiting,
+                                      KeyFrameId* first_b) {
+  IntervalClosureResult result;
+  result.method = "ranges";
+  const std::map<int, std::vector<AnchorRangeView>> all_views =
+      AnchorRangeViews(map, options.closure_min_corner_sigma_px);
+  int best = -1;
+  for (const int id : awaiting) {
+    const auto it = all_views.find(id);
+    if (it == all_views.end()) continue;
+    result.observations += static_cast<int>(it->second.size());
+    if (best < 0 || it->second.size() > all_views.at(best).size()) best = id;
+  }
+  if (best < 0) {
+    result.reason = "no_view";
+    return result;
+  }
+  const std::vector<AnchorRangeView>& views = all_views.at(best);
+  result.marker = best;
+  result.keyframes = static_cast<int>(views.size());
+  *first_b = views.front().keyframe;
+  for (const AnchorRangeView& v : views) *first_b = std::min(*first_b, v.keyframe);
+  if (result.keyframes < options.closure_min_keyframes ||
+      result.observations < options.scale_min_observations) {
+    result.reason = "too_few_views";
+    return result;
+  }
+  const RangeScaleFit fit = FitRangeScale(views);
+  result.translation_m = fit.travel_m;
+  if (!fit.usable) {
+    result.reason = "degenerate_alignment";
+    return result;
+  }
+  if (result.translation_m < options.scale_min_translation_m) {
+    result.reason = "too_little_marker_translation";
+    return result;
+  }
+  result.scale = fit.scale;
+  result.sigma = fit.sigma;
+  if (!(result.sigma <= options.closure_max_sigma * result.scale)) {
+    result.reason = "scale_too_uncertain";
+    return result;
+  }
+  result.evaluated = true;
+  return result;
+}
+
+}  // namespace
+
+IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
+                                         const MetricOptions& options,
+                                         const LocalBundleOptions& bundle) {
+  IntervalClosureResult result;
+  result.reason = "no_anchor_awaiting_closure";
+  if (!map->metric() || map->scale_contradicted()) return result;  // a contradicted map is left
+  const std::set<int> awaiting = AnchorsAwaitingClosure(*map);
+  if (awaiting.empty()) return result;
+  // The camera centres measure the scale when most of the awaiting anchors' views resolve
+  // their flip (a marker seen large enough); otherwise the ranges do.
+  int views = 0, resolved = 0;
+  for (const auto& [id, kf] : map->keyframes())
+    for (const KeyFrameMarker& m : kf.markers)
+      if (awaiting.count(m.id) && m.weight >= 1.0 && !m.camera_from_marker.empty()) {
+        ++views;
+        resolved += m.resolved;
+      }
+  KeyFrameId first_b;
+  result = 2 * resolved >= views ? MeasureByCentres(camera, *map, options, awaiting, &first_b)
+                                 : MeasureByRanges(*map, options, awaiting, &first_b);
+  if (!result.evaluated) return result;
+  const int best = result.marker;
   const double discrepancy = std::abs(result.scale - 1.0);
   result.discrepant = discrepancy > options.reanchor_min_discrepancy &&
                       discrepancy > options.reanchor_min_sigmas * result.sigma;
@@ -303,14 +375,15 @@ IntervalClosureResult TryIntervalClosure(const Camera& camera, Map* map,
     return result;
   }
   result.attempted = true;
-  return Reanchor(camera, map, options, bundle, views, best, awaiting, std::move(result));
+  return Reanchor(camera, map, options, bundle, first_b, best, awaiting, std::move(result));
 }
 
 std::string IntervalClosureDetail(const IntervalClosureResult& result) {
   std::ostringstream out;
   out.precision(6);
   out << "anchor " << result.marker << ": " << result.keyframes << " keyframes, "
-      << result.observations << " observations, travel " << result.translation_m << " m, scale "
+      << result.observations << " observations" << (result.method.empty() ? "" : " (" + result.method + ")")
+      << ", travel " << result.translation_m << " m, scale "
       << result.scale << " +- " << result.sigma << ", " << result.reason;
   if (result.attempted)
     out << ", " << result.region_keyframes << " keyframes corrected, " << result.fixed_keyframes

@@ -30,6 +30,7 @@ struct IntervalClosureResult {
   bool attempted = false;   // discrepant with re-anchoring enabled: the correction was tried
   bool committed = false;
   std::string reason;
+  std::string method;       // empty: the views' camera centres; "ranges": anchor_ranges.h
   int marker = -1;
   int keyframes = 0, observations = 0;
   double translation_m = 0.0;  // the largest marker-measured travel between B's views

@@ -464,6 +464,40 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
   return registered;
 }
 
+// A closure-checked anchor no single view resolves (small and far: IPPE-ambiguous in every
+// view), once the interval closure has fixed the map's scale around it: its views together
+// decide the flip and place it (ResolveAcrossViews), under the usual baseline and side checks.
+std::optional<Rigid3d> PlaceAcrossViews(const Camera& camera, const Map& map, int id, double side,
+                                        const MetricOptions& options, MarkerLandmark* landmark, double* baseline) {
+  std::vector<std::pair<const KeyFrame*, const KeyFrameMarker*>> seen;
+  for (const auto& [kf_id, kf] : map.keyframes())
+    for (const KeyFrameMarker& m : kf.markers)
+      if (m.id == id && m.weight >= 1.0 && !m.camera_from_marker.empty()) seen.push_back({&kf, &m});
+  if (static_cast<int>(seen.size()) < options.registration_min_keyframes) return std::nullopt;
+  std::vector<Eigen::Vector3d> centres;
+  for (const auto& [kf, m] : seen) centres.push_back(kf->camera_from_world.Inverse().translation);
+  *baseline = Baseline(centres);
+  if (*baseline < options.registration_min_baseline_m) return std::nullopt;
+  const std::optional<Rigid3d> placed = ResolveAcrossViews(camera, seen, side, options);
+  if (!placed) return std::nullopt;
+  // Each view's own offset to the marker at the declared side (its flips' mean: the flips
+  // differ in tilt, hardly in position).
+  std::vector<MarkerSideView> side_views;
+  for (size_t i = 0; i < seen.size(); ++i) {
+    const KeyFrameMarker& m = *seen[i].second;
+    Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+    for (const Rigid3d& h : m.camera_from_marker) offset += h.translation / static_cast<double>(m.camera_from_marker.size());
+    side_views.push_back({centres[i], seen[i].first->camera_from_world.Inverse().rotation * offset});
+  }
+  const MarkerSideFit side_fit = FitMarkerSide(side_views);
+  if (SideContradicted(side_fit, options.max_side_disagreement)) {
+    landmark->side_contradicted = true;
+    landmark->measured_side_m = side_fit.ratio * side;
+    return std::nullopt;
+  }
+  return placed;
+}
+
 }  // namespace
 
 std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOptions& options,
@@ -495,8 +529,20 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
     landmark.id = id;
     landmark.side_m = side;
     const auto found = estimates.find(id);
-    if (awaiting.count(id) || found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes)
+    const bool unresolved = found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes;
+    if (!awaiting.count(id) && unresolved && landmark.closure_checked) {
+      double baseline = 0.0;
+      if (const auto placed = PlaceAcrossViews(camera, *map, id, side, options, &landmark, &baseline)) {
+        landmark.world_from_marker = *placed;
+        landmark.registered = true;
+        registered.push_back(id);
+        if (details)
+          details->push_back("marker " + std::to_string(id) + ": baseline " + std::to_string(baseline) +
+                             " m, ambiguous in every view, placed by its views together");
+      }
       continue;
+    }
+    if (awaiting.count(id) || unresolved) continue;
     const std::vector<Estimate>& list = found->second;
     std::vector<Eigen::Vector3d> centres;
     std::vector<Rigid3d> placed;

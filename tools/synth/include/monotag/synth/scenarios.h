@@ -1,7 +1,7 @@
 #pragma once
 // Built-in scenarios (docs/synthetic.md): desk_loop, two_stations (+ _low_parallax), wrist_static, wrist_dynamic,
 // low_texture, no_markers, marker_sizes, room_loop, marker_board,
-// late_markers, room_walk.
+// late_markers, room_walk (+ _two_desks).
 
 #include <string>
 #include <vector>
