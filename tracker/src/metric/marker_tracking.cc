@@ -464,9 +464,9 @@ std::vector<int> RegisterFromMarkerPoses(const Camera& camera, Map* map, const M
   return registered;
 }
 
-// A closure-checked anchor no single view resolves (small and far: IPPE-ambiguous in every
-// view), once the interval closure has fixed the map's scale around it: its views together
-// decide the flip and place it (ResolveAcrossViews), under the usual baseline and side checks.
+// A closure-checked anchor too few single views resolve (small and far: IPPE-ambiguous),
+// once the interval closure has fixed the map's scale around it: its views together decide
+// the flip and place it (ResolveAcrossViews), under the usual baseline and side checks.
 std::optional<Rigid3d> PlaceAcrossViews(const Camera& camera, const Map& map, int id, double side,
                                         const MetricOptions& options, MarkerLandmark* landmark, double* baseline) {
   std::vector<std::pair<const KeyFrame*, const KeyFrameMarker*>> seen;
@@ -529,8 +529,9 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
     landmark.id = id;
     landmark.side_m = side;
     const auto found = estimates.find(id);
-    const bool unresolved = found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes;
-    if (!awaiting.count(id) && unresolved && landmark.closure_checked) {
+    const bool too_few_resolved =
+        found == estimates.end() || static_cast<int>(found->second.size()) < options.registration_min_keyframes;
+    if (!awaiting.count(id) && too_few_resolved && landmark.closure_checked) {
       double baseline = 0.0;
       if (const auto placed = PlaceAcrossViews(camera, *map, id, side, options, &landmark, &baseline)) {
         landmark.world_from_marker = *placed;
@@ -538,11 +539,11 @@ std::vector<int> RegisterAnchors(const Camera& camera, Map* map, const MetricOpt
         registered.push_back(id);
         if (details)
           details->push_back("marker " + std::to_string(id) + ": baseline " + std::to_string(baseline) +
-                             " m, ambiguous in every view, placed by its views together");
+                             " m, too few views resolved alone, placed by its views together");
       }
       continue;
     }
-    if (awaiting.count(id) || unresolved) continue;
+    if (awaiting.count(id) || too_few_resolved) continue;
     const std::vector<Estimate>& list = found->second;
     std::vector<Eigen::Vector3d> centres;
     std::vector<Rigid3d> placed;
