@@ -68,5 +68,40 @@ TEST(MarkerReconstruction, SubsetSwitchIsVetoedWhenItJumps) {
             1e-3);
 }
 
+// A pose on one marker whose flip the front end resolved wrongly: it lands far from the
+// frame before while the other flip lands where that frame was. Vetoed; the right flip on
+// the next frame, and the same marker's pose after a real small move, are kept. (The test
+// marker is large enough that its wrong flip misses its corners by pixels; the gates are
+// widened to let that pose reach the veto, as a small far marker's wrong flip does.)
+TEST(MarkerReconstruction, AOneMarkerPoseOnItsOtherFlipIsVetoedWhenItJumps) {
+  const std::array<Eigen::Vector2d, 3> exact = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  const Eigen::Vector3d here(0.1, 0, 0);
+  std::vector<FrameMarkers> frames;
+  for (int f = 0; f < 6; ++f) frames.push_back(Observe(f, here, exact));
+  const auto only_marker_0 = [&](int64_t frame, const Eigen::Vector3d& centre, bool swap) {
+    FrameMarkers f = Observe(frame, centre, exact);
+    f.markers.resize(1);
+    if (swap) std::swap(f.markers[0].hypotheses[0], f.markers[0].hypotheses[1]);
+    return f;
+  };
+  ASSERT_EQ(frames[0].markers[0].hypotheses.size(), 2u);
+  frames.push_back(only_marker_0(6, here, true));
+  frames.push_back(only_marker_0(7, here, false));
+  frames.push_back(only_marker_0(8, here + Eigen::Vector3d(0.03, 0, 0), false));  // 3 cm: motion
+  MarkerReconstructionOptions options;
+  options.inlier_rms_px = 50.0;
+  options.max_frame_rms_px = 50.0;
+  const MarkerReconstruction result = ReconstructFromMarkers(kCamera, frames, options);
+  ASSERT_EQ(result.maps.size(), 1u);
+  ASSERT_EQ(result.frames.size(), frames.size());
+  for (int f = 0; f < 6; ++f) EXPECT_TRUE(result.frames[f].valid) << f;
+  EXPECT_FALSE(result.frames[6].valid);
+  EXPECT_EQ(result.frames[6].reason, "flip_switch_veto");
+  ASSERT_TRUE(result.frames[7].valid) << result.frames[7].reason;
+  ASSERT_TRUE(result.frames[8].valid) << result.frames[8].reason;
+  EXPECT_NEAR((result.frames[8].world_from_camera.translation - result.frames[7].world_from_camera.translation).norm(),
+              0.03, 0.005);
+}
+
 }  // namespace
 }  // namespace monotag

@@ -14,6 +14,16 @@ bool HasAdmittedStaticMarker(const FrameRecord& record) {
   });
 }
 
+// Frames the marker-only reconstruction posed and then vetoed as a switch of subset or flip.
+int VetoedFrames(const std::map<std::string, int>& invalid_reasons) {
+  int vetoed = 0;
+  for (const char* reason : {"subset_switch_veto", "flip_switch_veto"}) {
+    const auto it = invalid_reasons.find(reason);
+    if (it != invalid_reasons.end()) vetoed += it->second;
+  }
+  return vetoed;
+}
+
 // Why nothing was published, in words a user can act on.
 std::string NoPoseBecause(const std::map<std::string, int>& invalid_reasons, const std::string& mode) {
   if (invalid_reasons.count("map_not_metric"))
@@ -104,7 +114,7 @@ nlohmann::json RunSummaryJson(const RunDescription& run, const FrameLog& log, co
                             {"metric_recovered_later", recovered_later},
                             {"recovered_frames", recovered},
                             {"invalid_reasons", invalid_reasons},
-                            {"vetoed_frames", invalid_reasons.count("subset_switch_veto") ? invalid_reasons.at("subset_switch_veto") : 0},
+                            {"vetoed_frames", VetoedFrames(invalid_reasons)},
                             {"maps", maps},
                             {"num_maps", publication.maps.size()},
                             {"events", event_counts}};

@@ -316,13 +316,47 @@ void AdjustLayout(const Camera& camera, const std::vector<FrameMarkers>& frames,
   }
 }
 
+// Whether a pose resting on one marker is that marker's other flip's story: it jumps from
+// the last pose of its map (`last`, `frames_since` frames ago) by more than
+// subset_veto_jump_m a frame, while another of the marker's hypotheses lands far nearer the
+// last pose. A flip the front end resolved wrongly moves a far camera by metres.
+bool FlipSwitch(const FrameMarkers& frame, const FramePoseResult& pose, const ReconstructedMap& map,
+                const FramePoseResult& last, int64_t frames_since, const MarkerReconstructionOptions& options) {
+  if (pose.marker_ids.size() != 1 || frames_since < 1) return false;
+  const auto marker = std::find_if(frame.markers.begin(), frame.markers.end(),
+                                   [&](const AdmittedMarker& m) { return m.detection.id == pose.marker_ids[0]; });
+  if (marker == frame.markers.end() || marker->hypotheses.size() < 2) return false;
+  const Rigid3d& world_from_marker = map.world_from_marker.at(marker->detection.id);
+  const double allowed = options.subset_veto_jump_m * static_cast<double>(frames_since);
+  const Eigen::Vector3d& before = last.world_from_camera.translation;
+  const double jump = (pose.world_from_camera.translation - before).norm();
+  if (jump <= allowed) return false;
+  // A small marker's own pose is noisy by centimetres: the other flip need only land four
+  // times nearer than this one.
+  return std::any_of(marker->hypotheses.begin(), marker->hypotheses.end(), [&](const MarkerPoseHypothesis& h) {
+    const Eigen::Vector3d centre = (world_from_marker * h.camera_from_marker.Inverse()).translation;
+    return (centre - before).norm() < 0.25 * jump;
+  });
+}
+
 // 6. Final per-frame poses against the refined layout, each checked against the frame
-// before it for a subset switch.
+// before it for a subset switch, and a one-marker pose against its map's last one for a
+// flip switch.
 void FinalPoses(const Camera& camera, const std::vector<FrameMarkers>& frames,
                 const MarkerReconstructionOptions& options, MarkerReconstruction* reconstruction) {
   MarkerReconstruction& out = *reconstruction;
+  std::map<int, std::pair<size_t, int64_t>> last_of_map;  // map -> (index in out.frames, frame)
   for (const FrameMarkers& frame : frames) {
     FrameEstimate e = EstimateFrame(camera, frame, out.maps, options);
+    if (e.result.valid) {
+      const auto last = last_of_map.find(e.result.map);
+      if (last != last_of_map.end() &&
+          FlipSwitch(frame, e.result, out.maps[e.result.map], out.frames[last->second.first],
+                     frame.frame - last->second.second, options)) {
+        e.result.valid = false;
+        e.result.reason = "flip_switch_veto";
+      }
+    }
     const FramePoseResult* previous = out.frames.empty() ? nullptr : &out.frames.back();
     if (e.result.valid && previous && previous->valid && previous->map == e.result.map) {
       const ReconstructedMap& map = out.maps[e.result.map];
@@ -339,6 +373,7 @@ void FinalPoses(const Camera& camera, const std::vector<FrameMarkers>& frames,
     }
     if (e.result.valid) {
       for (int id : e.result.marker_ids) ++out.maps[e.result.map].observations[id];
+      last_of_map[e.result.map] = {out.frames.size(), frame.frame};
     }
     out.frames.push_back(e.result);
   }
