@@ -30,6 +30,15 @@ fs::path DeskLoop(const std::string& name, int frames) {
   return rec;
 }
 
+// room_walk's first 260 frames (848x480), rendered once for the tests that share it.
+fs::path RoomWalkStart() {
+  const fs::path rec = Temp("room_walk");
+  e2e::MakeSharedFixture(rec / "recording.json", [&] {
+    EXPECT_EQ(Monotag("synth --scenario room_walk --frames 260 --out " + rec.string() + " --force"), 0);
+  });
+  return rec;
+}
+
 std::vector<std::string> Lines(const fs::path& path) {
   std::vector<std::string> lines;
   ForEachDataLine(path.string(), [&](const std::string& line, int) { lines.push_back(line); });
@@ -226,10 +235,7 @@ TEST(Recovery, FramesBesideABlackStretchThatForwardTrackingMissedAreRecovered) {
 // last forward frames by up to 9 cm; recovered ones miss by less than the worst forward
 // frame, 2.5 cm RMS against 2.2 cm forward (under 3 cm).
 TEST(Recovery, AnArbitraryScaleIslandInAGapIsPosedInTheMetricMap) {
-  const fs::path rec = Temp("room_walk");
-  e2e::MakeSharedFixture(rec / "recording.json", [&] {
-    EXPECT_EQ(Monotag("synth --scenario room_walk --frames 260 --out " + rec.string() + " --force"), 0);
-  });
+  const fs::path rec = RoomWalkStart();
   const fs::path with = Temp("room_walk_with"), without = Temp("room_walk_without");
   const std::string early_new_map = " --set tracker.max_lost_frames=5";
   ASSERT_TRUE(RunWithAndWithoutRecovery(rec, early_new_map, with, without));
@@ -270,6 +276,51 @@ TEST(Recovery, AnArbitraryScaleIslandInAGapIsPosedInTheMetricMap) {
   }
   EXPECT_LT(worst, worst_forward);
   EXPECT_LT(std::sqrt(sum_squared / static_cast<double>(recovered.size())), 0.03);
+}
+
+// The glance east of room_walk's start (190 deg/s, then a slow turn along a wall the first
+// keyframes do not see): tracking is lost at frame 98 and the short-gap pass recovers the
+// frames after it. Every frame between two recovered ones is recovered too: a frame the
+// keyframes near the gap's ends do not match is matched against the keyframe a neighbour
+// was recovered on, with a consensus its tracking then confirms (frames 114-116 stayed a
+// hole when only the gap's ends were searched with the forward relocalisation's consensus
+// of 30). Each recovered pose misses by less than the worst forward frame.
+TEST(Recovery, NoHoleIsLeftBetweenTwoRecoveredFrames) {
+  const fs::path rec = RoomWalkStart();
+  const fs::path out = Temp("room_walk_no_hole");
+  ASSERT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --force"), 0);
+  const std::vector<nlohmann::json> records = ReadJsonLines(out / "frames.jsonl");
+  const Trajectory truth = ReadTumTrajectory((rec / "gt" / "camera.tum").string());
+  std::vector<char> kind;  // F forward, R recovered in a short gap, . no pose
+  std::vector<Eigen::Vector3d> forward_est, forward_ref;
+  for (size_t i = 0; i < records.size(); ++i) {
+    const nlohmann::json& camera = records[i]["camera"];
+    const bool gap = !camera["recovered"].is_null() && camera["recovered"]["method"] == "short-gap-pnp";
+    kind.push_back(!camera["valid"].get<bool>() ? '.' : gap ? 'R' : 'F');
+    if (kind.back() == 'F' && camera["recovered"].is_null()) {
+      forward_est.push_back(PoseFromJson(camera["world_from_camera"], "est").translation);
+      forward_ref.push_back(truth[i].world_from_body.translation);
+    }
+  }
+  ASSERT_GE(std::count(kind.begin(), kind.end(), 'R'), 25) << "the glance's gap is recovered";
+  for (size_t i = 0; i < kind.size(); ++i) {
+    if (kind[i] != '.') continue;
+    const auto before = std::find_if(kind.rbegin() + static_cast<long>(kind.size() - i), kind.rend(),
+                                     [](char k) { return k != '.'; });
+    const auto after = std::find_if(kind.begin() + static_cast<long>(i), kind.end(), [](char k) { return k != '.'; });
+    EXPECT_FALSE(before != kind.rend() && *before == 'R' && after != kind.end() && *after == 'R')
+        << "frame " << i << " without a pose between two recovered frames";
+  }
+  const auto ref_from_est = AlignUmeyama(forward_est, forward_ref, /*estimate_scale=*/false);
+  ASSERT_TRUE(ref_from_est.has_value());
+  double worst_forward = 0.0;
+  for (size_t i = 0; i < forward_est.size(); ++i)
+    worst_forward = std::max(worst_forward, ((*ref_from_est) * forward_est[i] - forward_ref[i]).norm());
+  for (size_t i = 0; i < records.size(); ++i) {
+    if (kind[i] != 'R') continue;
+    const Eigen::Vector3d estimate = PoseFromJson(records[i]["camera"]["world_from_camera"], "est").translation;
+    EXPECT_LT(((*ref_from_est) * estimate - truth[i].world_from_body.translation).norm(), worst_forward) << "frame " << i;
+  }
 }
 
 }  // namespace

@@ -192,8 +192,15 @@ void MonocularTracker::RecoverFromMap() {
     frame.timestamp_ns = t.timestamp_ns;
     frame.features = std::move(features);
     bool done = false;
+    std::vector<KeyFrameId> candidates;
+    // The keyframe a neighbour recovered here was matched against sees what this frame sees
+    // more surely than the keyframes near the gap's ends: a frame of a fast turn, between
+    // two recovered ones, may match it alone. Matched as whole keyframes are, the neighbour
+    // only chooses which keyframe is tried.
+    if (neighbour)
+      if (const auto on = recovered_on.find(*neighbour); on != recovered_on.end() && map.HasKeyFrame(on->second))
+        candidates.push_back(on->second);
     if (search_keyframes) {
-      std::vector<KeyFrameId> candidates;
       for (const int64_t n : target->neighbours)
         for (const KeyFrameId id : KeyFramesNearInTime(map, n, options_.relocalization_keyframes))
           if (std::find(candidates.begin(), candidates.end(), id) == candidates.end()) candidates.push_back(id);
@@ -206,9 +213,9 @@ void MonocularTracker::RecoverFromMap() {
         for (size_t i = 0; i < places.size() && static_cast<int>(i) < options_.relocalization_places; ++i)
           candidates.push_back(places[i].second);
       }
-      for (const KeyFrameId candidate : candidates)
-        if ((done = accept(index, *target, frame, RelocalizeAgainst(map, frame, candidate), candidate, true))) break;
     }
+    for (const KeyFrameId candidate : candidates)
+      if ((done = accept(index, *target, frame, RelocalizeAgainst(map, frame, candidate, o.search_consensus), candidate, true))) break;
     if (!done && neighbour && *neighbour < frames_.size()) track_from(index, *neighbour, *target, frame);
     features = std::move(frame.features);
   };

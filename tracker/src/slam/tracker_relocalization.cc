@@ -89,8 +89,9 @@ bool MonocularTracker::ResumeInAnotherMap(const PreparedFrame& current, TrackedF
 }
 
 // EPnP RANSAC on the keyframe's map points matched to the frame, then tracking from there.
-FrameTrackingResult MonocularTracker::RelocalizeAgainst(const Map& map, const PreparedFrame& current,
-                                                       KeyFrameId id) const {
+FrameTrackingResult MonocularTracker::RelocalizeAgainst(const Map& map, const PreparedFrame& current, KeyFrameId id,
+                                                       std::optional<int> min_consensus) const {
+  const int consensus = min_consensus.value_or(options_.min_relocalization_inliers);
   FrameTrackingResult failed;
   failed.reason = "relocalization_failed";
   const KeyFrame& kf = map.keyframe(id);
@@ -111,13 +112,13 @@ FrameTrackingResult MonocularTracker::RelocalizeAgainst(const Map& map, const Pr
     object.emplace_back(x.x(), x.y(), x.z());
     image.emplace_back(b.x() / b.z(), b.y() / b.z());
   }
-  if (static_cast<int>(object.size()) < options_.min_relocalization_inliers) return failed;
+  if (static_cast<int>(object.size()) < consensus) return failed;
   cv::Mat rvec, tvec;
   std::vector<int> inliers;
   const double threshold = 2.0 / camera_.fx();
   if (!cv::solvePnPRansac(object, image, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false, 200, threshold, 0.99,
                           inliers, cv::SOLVEPNP_EPNP) ||
-      static_cast<int>(inliers.size()) < options_.min_relocalization_inliers)
+      static_cast<int>(inliers.size()) < consensus)
     return failed;
   cv::Matx33d r;
   cv::Rodrigues(rvec, r);

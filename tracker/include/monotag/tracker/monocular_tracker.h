@@ -205,7 +205,10 @@ class MonocularTracker {
   // After a loss: descriptor matching against recent keyframes, PnP RANSAC on bearings, then
   // tracking from that pose. Returns the tracking result (ok = relocalised).
   FrameTrackingResult Relocalize(const Map& map, const PreparedFrame& current, KeyFrameId* keyframe) const;
-  FrameTrackingResult RelocalizeAgainst(const Map& map, const PreparedFrame& current, KeyFrameId keyframe) const;
+  // One keyframe: its points' descriptors matched to the frame, an EPnP RANSAC consensus of
+  // `min_consensus` (default min_relocalization_inliers), then tracking from its pose.
+  FrameTrackingResult RelocalizeAgainst(const Map& map, const PreparedFrame& current, KeyFrameId keyframe,
+                                        std::optional<int> min_consensus = std::nullopt) const;
   // The `places_to_try` keyframes of `map` place recognition finds most like the frame
   // (leaving out those already `tried`).
   FrameTrackingResult RelocalizeByPlaces(const Map& map, const PreparedFrame& current,

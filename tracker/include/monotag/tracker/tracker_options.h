@@ -265,6 +265,11 @@ struct RecoveryOptions {
   int min_inliers = 30;
   double max_rms_px = 3.0;
   int min_grid_cells = 4;  // inliers spread over at least this many cells of a 4x4 image grid
+  // A keyframe's EPnP consensus that lets a gap frame be tracked against its local map, whose
+  // result the gates above then judge. Lower than the forward relocalisation's 30: a frame of
+  // a fast turn matches 40-50 of a keyframe's descriptors and 27-33 of them agree, while
+  // tracking from that pose finds 250 inliers.
+  int search_consensus = 15;
 };
 
 template <typename V>
@@ -275,6 +280,8 @@ void DeclareFields(V& v, RecoveryOptions& o) {
   v.Field("min_inliers", o.min_inliers, AtLeast(6), "inliers", "a recovered pose needs this many PnP inliers ...");
   v.Field("max_rms_px", o.max_rms_px, Positive(), "px", "... a reprojection RMS at most this ...");
   v.Field("min_grid_cells", o.min_grid_cells, Between(1, 16), "cells", "... and inliers in this many cells of a 4x4 grid");
+  v.Field("search_consensus", o.search_consensus, AtLeast(6), "inliers",
+          "a keyframe's PnP RANSAC consensus that lets a frame be tracked against its local map");
 }
 
 struct MonocularTrackerOptions {
