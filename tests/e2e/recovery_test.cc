@@ -284,7 +284,10 @@ TEST(Recovery, AnArbitraryScaleIslandInAGapIsPosedInTheMetricMap) {
 // keyframes near the gap's ends do not match is matched against the keyframe a neighbour
 // was recovered on, with a consensus its tracking then confirms (frames 114-116 stayed a
 // hole when only the gap's ends were searched with the forward relocalisation's consensus
-// of 30). Each recovered pose misses by less than the worst forward frame.
+// of 30). At the gap's start, the turn at 110-190 deg/s leaves at most four frames without
+// a pose: the frame beside the first recovered one is tracked from it with the motion
+// between that frame and the next (frame 102 stayed unposed without that motion). Each
+// recovered pose misses by less than the worst forward frame.
 TEST(Recovery, NoHoleIsLeftBetweenTwoRecoveredFrames) {
   const fs::path rec = RoomWalkStart();
   const fs::path out = Temp("room_walk_no_hole");
@@ -303,6 +306,8 @@ TEST(Recovery, NoHoleIsLeftBetweenTwoRecoveredFrames) {
     }
   }
   ASSERT_GE(std::count(kind.begin(), kind.end(), 'R'), 25) << "the glance's gap is recovered";
+  const auto lost = std::find(kind.begin(), kind.end(), '.');
+  EXPECT_LE(std::find(lost, kind.end(), 'R') - lost, 4) << "unposed frames at the glance's start";
   for (size_t i = 0; i < kind.size(); ++i) {
     if (kind[i] != '.') continue;
     const auto before = std::find_if(kind.rbegin() + static_cast<long>(kind.size() - i), kind.rend(),

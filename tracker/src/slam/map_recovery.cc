@@ -172,8 +172,14 @@ void MonocularTracker::RecoverFromMap() {
     const Map& map = *atlas_.maps()[target.map];
     const bool anchored = found_by_search.count(neighbour) || (localised_in_final_map(n) && !recovered_on.count(neighbour));
     if (n.map != target.map || !anchored) return false;
-    const std::optional<Rigid3d> predicted = CameraFromWorld(n);
+    std::optional<Rigid3d> predicted = CameraFromWorld(n);
     if (!predicted) return false;
+    // The motion from the frame beyond the neighbour to it, applied once more: a turn at
+    // 150 deg/s moves the view by 5 deg a frame, more than the projection search spans.
+    const size_t beyond = neighbour > index ? neighbour + 1 : neighbour - 1;  // past the end before frame 0
+    if (beyond < frames_.size() && frames_[beyond].map == target.map)
+      if (const std::optional<Rigid3d> previous = CameraFromWorld(frames_[beyond]))
+        predicted = (*predicted * previous->Inverse()) * *predicted;
     const KeyFrameId reference = recovered_on.count(neighbour) ? recovered_on.at(neighbour)
                                                                 : KeyFramesNearInTime(map, n.frame, 1).front();
     const FrameTrackingResult result = TrackFrame(camera_, map, LocalPointsAround(map, reference), frame.features,
