@@ -580,7 +580,7 @@ TEST(FullRun, BadConfigIsRefusedAndNothingIsOverwritten) {
                                 "metric.reanchor_min_positive_depth=2", "metric.reanchor_rms_ceiling_px=0",
                                 "marker_map.subset_veto_jump_m=0", "marker_map.subset_veto_min_unexplained=0",
                                 "output.nonsense=true", "output.arbitrary_scale=7", "aruco.mode=turbo",
-                                "aruco.fast_threshold_window=4"}) {
+                                "aruco.fast_threshold_window=4", "recovery.search_consensus=5"}) {
     const fs::path out = Temp("bad_set_out");
     fs::remove_all(out);
     EXPECT_EQ(Monotag("run " + rec.string() + " --out " + out.string() + " --set " + set), 2) << set;

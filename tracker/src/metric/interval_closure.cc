@@ -245,19 +245,36 @@ IntervalClosureResult Reanchor(const Camera& camera, Map* map, const MetricOptio
   return result;
 }
 
+// The awaiting anchor with the most views (-1: none has any); every awaiting anchor's views
+// count into `result.observations`.
+template <typename View>
+int MostObservedAwaiting(const std::map<int, std::vector<View>>& all_views, const std::set<int>& awaiting,
+                         IntervalClosureResult* result) {
+  int best = -1;
+  for (const int id : awaiting) {
+    const auto it = all_views.find(id);
+    if (it == all_views.end()) continue;
+    result->observations += static_cast<int>(it->second.size());
+    if (best < 0 || it->second.size() > all_views.at(best).size()) best = id;
+  }
+  return best;
+}
+
+// The first keyframe among an anchor's views.
+template <typename View>
+KeyFrameId FirstKeyFrame(const std::vector<View>& views) {
+  KeyFrameId first = views.front().keyframe;
+  for (const View& v : views) first = std::min(first, v.keyframe);
+  return first;
+}
+
 // The scale around the best-observed awaiting anchor from its views' camera centres in the
 // marker frame (resolved views only): `result.evaluated` when its gates pass.
 IntervalClosureResult MeasureByCentres(const Camera& camera, const Map& map, const MetricOptions& options,
                                        const std::set<int>& awaiting, KeyFrameId* first_b) {
   IntervalClosureResult result;
   const std::map<int, std::vector<AnchorView>> all_views = AnchorViews(map, nullptr, nullptr);
-  int best = -1;
-  for (const int id : awaiting) {
-    const auto it = all_views.find(id);
-    if (it == all_views.end()) continue;
-    result.observations += static_cast<int>(it->second.size());
-    if (best < 0 || it->second.size() > all_views.at(best).size()) best = id;
-  }
+  const int best = MostObservedAwaiting(all_views, awaiting, &result);
   if (best < 0) {
     result.reason = "no_resolved_view";
     return result;
@@ -266,8 +283,7 @@ IntervalClosureResult MeasureByCentres(const Camera& camera, const Map& map, con
   result.marker = best;
   result.keyframes = static_cast<int>(views.size());
   result.translation_m = MarkerTravel(views);
-  *first_b = views.front().keyframe;
-  for (const AnchorView& v : views) *first_b = std::min(*first_b, v.keyframe);
+  *first_b = FirstKeyFrame(views);
   if (result.keyframes < options.closure_min_keyframes ||
       result.observations < options.scale_min_observations) {
     result.reason = "too_few_views";
@@ -301,13 +317,7 @@ IntervalClosureResult MeasureByRanges(const Map& map, const MetricOptions& optio
   result.method = "ranges";
   const std::map<int, std::vector<AnchorRangeView>> all_views =
       AnchorRangeViews(map, options.closure_min_corner_sigma_px);
-  int best = -1;
-  for (const int id : awaiting) {
-    const auto it = all_views.find(id);
-    if (it == all_views.end()) continue;
-    result.observations += static_cast<int>(it->second.size());
-    if (best < 0 || it->second.size() > all_views.at(best).size()) best = id;
-  }
+  const int best = MostObservedAwaiting(all_views, awaiting, &result);
   if (best < 0) {
     result.reason = "no_view";
     return result;
@@ -315,8 +325,7 @@ IntervalClosureResult MeasureByRanges(const Map& map, const MetricOptions& optio
   const std::vector<AnchorRangeView>& views = all_views.at(best);
   result.marker = best;
   result.keyframes = static_cast<int>(views.size());
-  *first_b = views.front().keyframe;
-  for (const AnchorRangeView& v : views) *first_b = std::min(*first_b, v.keyframe);
+  *first_b = FirstKeyFrame(views);
   if (result.keyframes < options.closure_min_keyframes ||
       result.observations < options.scale_min_observations) {
     result.reason = "too_few_views";
